@@ -1,0 +1,1 @@
+"""The AutoTAMP scenarios as Gymnasium and PettingZoo environments."""

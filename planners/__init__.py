@@ -1,0 +1,1 @@
+"""Planning: the STL language (:mod:`planners.stl`) and the STL planner."""

@@ -1,0 +1,328 @@
+"""The STL abstract syntax tree.
+
+Formulas are immutable, hashable dataclasses that compare by value, so two
+formulas parsed from different texts are equal exactly when they mean the same
+tree. Binary connectives stay binary (as in the paper's pre-order lists), which
+keeps both text forms round-tripping exactly; evaluators flatten chains.
+
+Compose in Python with ``&``, ``|``, ``~`` and ``>>`` (implies)::
+
+    from planners.stl import Enter, F, G
+    spec = F(Enter("Kitchen"), 0, 10) & G(~Enter("LivingRoom"))
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+
+INF = math.inf
+
+
+@dataclass(frozen=True)
+class Interval:
+    """A time window ``[start, end]`` in seconds, relative to the evaluation time.
+
+    ``end = inf`` means "until the horizon" (the end of the trajectory); the
+    default ``[0, inf]`` is what a temporal operator without an interval means.
+    """
+
+    start: float = 0.0
+    end: float = INF
+
+    def __post_init__(self) -> None:
+        start, end = float(self.start), float(self.end)
+        if math.isnan(start) or math.isnan(end):
+            raise ValueError(f"interval [{start},{end}]: bounds must be numbers")
+        if start < 0 or start == INF:
+            raise ValueError(f"interval [{start},{end}]: start must be finite and >= 0")
+        if start > end:
+            raise ValueError(f"interval [{start},{end}]: start after end")
+        object.__setattr__(self, "start", start)
+        object.__setattr__(self, "end", end)
+
+    @property
+    def is_default(self) -> bool:
+        return self.start == 0.0 and self.end == INF
+
+    def __str__(self) -> str:
+        return f"[{format_number(self.start)},{format_number(self.end)}]"
+
+
+ALWAYS = Interval()
+
+
+def format_number(x: float) -> str:
+    """Shortest text that reads back as exactly ``x`` (``inf`` for infinity)."""
+    if x == INF:
+        return "inf"
+    if float(x).is_integer() and abs(x) < 1e15:
+        return str(int(x))
+    return repr(float(x))
+
+
+class Formula:
+    """Base class of every STL node."""
+
+    __slots__ = ()
+
+    def children(self) -> tuple[Formula, ...]:
+        return ()
+
+    def __and__(self, other: Formula) -> Formula:
+        return And(self, other)
+
+    def __or__(self, other: Formula) -> Formula:
+        return Or(self, other)
+
+    def __invert__(self) -> Formula:
+        return Not(self)
+
+    def __rshift__(self, other: Formula) -> Formula:
+        return Implies(self, other)
+
+    def walk(self) -> Iterator[Formula]:
+        """Every node of the tree, parents before children (iterative: safe on deep trees)."""
+        stack: list[Formula] = [self]
+        while stack:
+            node = stack.pop()
+            yield node
+            stack.extend(reversed(node.children()))
+
+    def regions(self) -> frozenset[str]:
+        """Names of the regions the formula mentions."""
+        return frozenset(n.region for n in self.walk() if isinstance(n, (Enter, NotEnter)))
+
+    def agents(self) -> frozenset[int]:
+        """Agent indices named explicitly by indexed predicates."""
+        return frozenset(
+            n.agent
+            for n in self.walk()
+            if isinstance(n, (Enter, NotEnter)) and n.agent is not None
+        )
+
+    def propositions(self) -> frozenset[str]:
+        """Names of placeholder propositions (``prop_1``) still to be substituted."""
+        return frozenset(n.name for n in self.walk() if isinstance(n, Prop))
+
+    def depth(self) -> int:
+        """Height of the tree (a predicate has depth 1)."""
+        heights: dict[int, int] = {}
+        order = list(self.walk())
+        for node in reversed(order):
+            kids = node.children()
+            heights[id(node)] = 1 + max((heights[id(c)] for c in kids), default=0)
+        return heights[id(self)]
+
+    def __str__(self) -> str:
+        from planners.stl.printer import to_infix
+
+        return to_infix(self)
+
+
+# --- atoms -----------------------------------------------------------------
+
+
+@dataclass(frozen=True, repr=False)
+class Enter(Formula):
+    """The robot (``agent`` given) or some robot (``agent=None``) is inside ``region``."""
+
+    region: str
+    agent: int | None = None
+
+    def __repr__(self) -> str:
+        return f"Enter({self.region!r}{'' if self.agent is None else f', {self.agent}'})"
+
+
+@dataclass(frozen=True, repr=False)
+class NotEnter(Formula):
+    """The robot (``agent`` given) or every robot (``agent=None``) is outside ``region``."""
+
+    region: str
+    agent: int | None = None
+
+    def __repr__(self) -> str:
+        return f"NotEnter({self.region!r}{'' if self.agent is None else f', {self.agent}'})"
+
+
+@dataclass(frozen=True, repr=False)
+class Prop(Formula):
+    """A placeholder proposition (``prop_1``), as NL2TL-style lifted translations use.
+
+    It has no meaning of its own: replace it with :func:`substitute` before
+    evaluating or planning.
+    """
+
+    name: str
+
+    def __repr__(self) -> str:
+        return f"Prop({self.name!r})"
+
+
+# --- connectives -----------------------------------------------------------
+
+
+@dataclass(frozen=True, repr=False)
+class Not(Formula):
+    arg: Formula
+
+    def children(self) -> tuple[Formula, ...]:
+        return (self.arg,)
+
+    def __repr__(self) -> str:
+        return f"Not({self.arg!r})"
+
+
+@dataclass(frozen=True, repr=False)
+class _Binary(Formula):
+    left: Formula
+    right: Formula
+
+    def children(self) -> tuple[Formula, ...]:
+        return (self.left, self.right)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.left!r}, {self.right!r})"
+
+
+class And(_Binary):
+    pass
+
+
+class Or(_Binary):
+    pass
+
+
+class Implies(_Binary):
+    pass
+
+
+class Equiv(_Binary):
+    """Both sides hold or neither does (the paper's ``equal``)."""
+
+
+@dataclass(frozen=True, repr=False)
+class EachAgent(Formula):
+    """``arg`` holds for every agent, with its bare predicates bound to that agent."""
+
+    arg: Formula
+
+    def children(self) -> tuple[Formula, ...]:
+        return (self.arg,)
+
+    def __repr__(self) -> str:
+        return f"EachAgent({self.arg!r})"
+
+
+# --- temporal operators ------------------------------------------------------
+
+
+@dataclass(frozen=True, repr=False)
+class _Temporal(Formula):
+    arg: Formula
+    interval: Interval = field(default=ALWAYS)
+
+    def children(self) -> tuple[Formula, ...]:
+        return (self.arg,)
+
+    def __repr__(self) -> str:
+        extra = "" if self.interval.is_default else f", {self.interval}"
+        return f"{type(self).__name__}({self.arg!r}{extra})"
+
+
+class Finally(_Temporal):
+    """``arg`` holds at some time in the window."""
+
+
+class Globally(_Temporal):
+    """``arg`` holds at every time in the window."""
+
+
+@dataclass(frozen=True, repr=False)
+class Until(Formula):
+    """``right`` holds at some time in the window and ``left`` at every earlier sample."""
+
+    left: Formula
+    right: Formula
+    interval: Interval = field(default=ALWAYS)
+
+    def children(self) -> tuple[Formula, ...]:
+        return (self.left, self.right)
+
+    def __repr__(self) -> str:
+        extra = "" if self.interval.is_default else f", {self.interval}"
+        return f"Until({self.left!r}, {self.right!r}{extra})"
+
+
+# --- convenience constructors -------------------------------------------------
+
+
+def _interval(a: float | None, b: float | None) -> Interval:
+    if a is None and b is None:
+        return ALWAYS
+    return Interval(0.0 if a is None else a, INF if b is None else b)
+
+
+def F(arg: Formula, a: float | None = None, b: float | None = None) -> Finally:
+    """``F[a,b] arg``; no bounds means the whole horizon."""
+    return Finally(arg, _interval(a, b))
+
+
+def G(arg: Formula, a: float | None = None, b: float | None = None) -> Globally:
+    """``G[a,b] arg``; no bounds means the whole horizon."""
+    return Globally(arg, _interval(a, b))
+
+
+def U(left: Formula, right: Formula, a: float | None = None, b: float | None = None) -> Until:
+    """``left U[a,b] right``; no bounds means the whole horizon."""
+    return Until(left, right, _interval(a, b))
+
+
+def substitute(formula: Formula, mapping: dict[str, Formula]) -> Formula:
+    """Replace placeholder propositions by formulas (NL2TL's second stage).
+
+    Raises ``KeyError`` naming the first proposition the mapping lacks.
+    """
+
+    def sub(node: Formula) -> Formula:
+        if isinstance(node, Prop):
+            if node.name not in mapping:
+                raise KeyError(f"no formula given for proposition {node.name!r}")
+            return mapping[node.name]
+        if isinstance(node, (Not, EachAgent)):
+            return type(node)(sub(node.arg))
+        if isinstance(node, _Binary):
+            return type(node)(sub(node.left), sub(node.right))
+        if isinstance(node, _Temporal):
+            return type(node)(sub(node.arg), node.interval)
+        if isinstance(node, Until):
+            return Until(sub(node.left), sub(node.right), node.interval)
+        return node
+
+    return sub(formula)
+
+
+__all__ = [
+    "ALWAYS",
+    "INF",
+    "And",
+    "EachAgent",
+    "Enter",
+    "Equiv",
+    "F",
+    "Finally",
+    "Formula",
+    "G",
+    "Globally",
+    "Implies",
+    "Interval",
+    "Not",
+    "NotEnter",
+    "Or",
+    "Prop",
+    "U",
+    "Until",
+    "format_number",
+    "substitute",
+]
