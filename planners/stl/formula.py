@@ -97,9 +97,7 @@ class Formula:
     def agents(self) -> frozenset[int]:
         """Agent indices named explicitly by indexed predicates."""
         return frozenset(
-            n.agent
-            for n in self.walk()
-            if isinstance(n, (Enter, NotEnter)) and n.agent is not None
+            n.agent for n in self.walk() if isinstance(n, (Enter, NotEnter)) and n.agent is not None
         )
 
     def propositions(self) -> frozenset[str]:

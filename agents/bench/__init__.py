@@ -1,0 +1,1 @@
+"""Benchmark commands (``autotamp bench ...``): each module has ``main(argv) -> int``."""

@@ -1,0 +1,95 @@
+"""The ``autotamp`` command line.
+
+Each subcommand imports what it needs only when it runs, so ``autotamp --help``
+stays instant and a missing optional extra only affects the command using it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+BENCHMARKS = {
+    "planner": ("agents.bench.planner", "the STL planner on each scenario's reference tasks"),
+    "env": ("agents.bench.env", "simulation speed of the environments"),
+}
+
+
+def _stl_check(args: argparse.Namespace) -> int:
+    from planners.stl import as_formula, check_syntax, parse, parse_preorder, to_infix, to_preorder
+
+    regions = None
+    if args.regions:
+        regions = [name.strip() for name in args.regions.split(",") if name.strip()]
+    problems = check_syntax(args.formula, regions, n_agents=args.agents, form=args.form)
+    if problems:
+        print(f"{len(problems)} problem{'s' if len(problems) > 1 else ''}:")
+        for problem in problems:
+            print(f"  - {problem.message}")
+        return 1
+    read = {"auto": as_formula, "infix": parse, "preorder": parse_preorder}[args.form]
+    formula = read(args.formula)
+    print(f"infix:     {to_infix(formula)}")
+    print(f"pre-order: {to_preorder(formula)}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="autotamp",
+        description="AutoTAMP benchmark: environments, STL planner and LLM planning methods.",
+    )
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    stl = commands.add_parser("stl", help="the STL language")
+    stl.set_defaults(run=lambda _args: _usage(stl))
+    stl_commands = stl.add_subparsers(dest="stl_command", metavar="STL_COMMAND")
+    check = stl_commands.add_parser(
+        "check",
+        help="check a formula's syntax; print its problems or both text forms",
+        description="Exit status: 0 when the formula is fine, 1 when it has problems.",
+    )
+    check.add_argument(
+        "formula",
+        help='infix text, e.g. "F[0,10] enter(Kitchen) & G !enter(LivingRoom)", '
+        "or a pre-order list, e.g. \"['and', 'finally', 'enter(a)', 'enter(b)']\"",
+    )
+    check.add_argument("--regions", help="comma-separated region names to check against")
+    check.add_argument("--agents", type=int, help="number of agents, to check agent indices")
+    check.add_argument("--form", choices=("auto", "infix", "preorder"), default="auto")
+    check.set_defaults(run=_stl_check)
+
+    bench = commands.add_parser("bench", help="benchmarks that print measured figures")
+    bench.add_argument("benchmark", choices=sorted(BENCHMARKS), help="which benchmark")
+    bench.add_argument("args", nargs=argparse.REMAINDER, help="its own options (see --help)")
+    bench.set_defaults(run=_bench)
+    return parser
+
+
+def _usage(parser: argparse.ArgumentParser) -> int:
+    parser.print_help(sys.stderr)
+    return 2
+
+
+def _bench(args: argparse.Namespace) -> int:
+    module_name, _ = BENCHMARKS[args.benchmark]
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as error:
+        print(f"autotamp bench {args.benchmark}: not available ({error})", file=sys.stderr)
+        return 2
+    return int(module.main(args.args) or 0)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not hasattr(args, "run"):
+        return _usage(parser)
+    return args.run(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

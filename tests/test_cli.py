@@ -1,0 +1,49 @@
+"""The ``autotamp`` command line, run as a user runs it."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from agents.cli import main
+
+
+def run(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "agents.cli", *args], capture_output=True, text=True, timeout=60
+    )
+
+
+def test_help_lists_the_commands():
+    result = run("--help")
+    assert result.returncode == 0
+    assert "stl" in result.stdout and "bench" in result.stdout
+
+
+def test_stl_check_prints_both_forms(capsys):
+    assert main(["stl", "check", "F[0,10] enter(Kitchen) & G !enter(LivingRoom)"]) == 0
+    out = capsys.readouterr().out
+    assert "infix:     F[0,10] enter(Kitchen) & G !enter(LivingRoom)" in out
+    assert "['and', 'finally [0,10]', 'enter(Kitchen)', 'globally', 'negation'" in out
+
+
+def test_stl_check_reads_preorder(capsys):
+    assert main(["stl", "check", "['and', 'finally', 'enter(a)', 'enter(b)']"]) == 0
+    assert "infix:     F enter(a) & enter(b)" in capsys.readouterr().out
+
+
+def test_stl_check_reports_every_problem(capsys):
+    code = main(["stl", "check", "F[5,1] enter(room13) &", "--regions", "room1,room2,room3"])
+    assert code == 1
+    out = capsys.readouterr().out
+    assert "3 problems:" in out
+    assert "start after end" in out
+    assert "unknown region 'room13'" in out and "known: room1..room3" in out
+    assert "expected a formula, found end of text" in out
+
+
+@pytest.mark.parametrize("args", [[], ["stl"], ["bench"], ["stl", "check"], ["nope"]])
+def test_usage_errors_exit_nonzero(args):
+    assert run(*args).returncode == 2
