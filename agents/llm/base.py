@@ -1,0 +1,112 @@
+"""The one protocol every LLM client speaks, and the errors they raise.
+
+A client turns a chat request into a :class:`Completion`. Methods see only
+this protocol, so any backend (a hosted API, a local server, a script, a cache)
+plugs in without the method knowing which.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from typing import Any, Protocol, runtime_checkable
+
+Message = dict[str, str]
+ROLES = ("user", "assistant")
+
+
+@dataclass(frozen=True)
+class Completion:
+    """One response, with what it cost. ``cost_usd`` is None when the model has no known price."""
+
+    text: str
+    input_tokens: int
+    output_tokens: int
+    model: str
+    latency_s: float
+    cost_usd: float | None
+    cached: bool = False
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class Request:
+    """Everything that determines a response: what the cache keys on."""
+
+    messages: tuple[tuple[str, str], ...]
+    system: str | None
+    max_tokens: int
+    stop: tuple[str, ...] | None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "messages": [{"role": r, "content": c} for r, c in self.messages],
+            "system": self.system,
+            "max_tokens": self.max_tokens,
+            "stop": None if self.stop is None else list(self.stop),
+        }
+
+
+@runtime_checkable
+class LLMClient(Protocol):
+    """``complete(messages, *, system=None, max_tokens=1024, stop=None) -> Completion``."""
+
+    model: str
+
+    def complete(
+        self,
+        messages: Sequence[Message],
+        *,
+        system: str | None = None,
+        max_tokens: int = 1024,
+        stop: Sequence[str] | None = None,
+    ) -> Completion: ...
+
+
+class LLMError(RuntimeError):
+    """A request that could not be answered; the message says why."""
+
+
+class MissingAPIKeyError(LLMError):
+    """No key was given and none is in the environment."""
+
+
+class ReplayMissError(LLMError):
+    """A replay-only cache was asked something it never recorded."""
+
+
+def make_request(
+    messages: Sequence[Message],
+    system: str | None = None,
+    max_tokens: int = 1024,
+    stop: Sequence[str] | None = None,
+) -> Request:
+    """Validated, hashable form of a request; bad input fails here, before any call is paid for."""
+    if isinstance(messages, (str, bytes)) or not isinstance(messages, Sequence):
+        raise ValueError("messages must be a list of {'role', 'content'} dicts")
+    if not messages:
+        raise ValueError("messages must not be empty")
+    items = []
+    for i, message in enumerate(messages):
+        if not isinstance(message, dict) or set(message) != {"role", "content"}:
+            raise ValueError(f"message {i} must be a dict with exactly 'role' and 'content'")
+        role, content = message["role"], message["content"]
+        if role not in ROLES:
+            raise ValueError(f"message {i} has role {role!r}; expected one of {ROLES}")
+        if not isinstance(content, str):
+            raise ValueError(f"message {i} content must be a string")
+        items.append((role, content))
+    if items[0][0] != "user":
+        raise ValueError("the first message must come from the user")
+    if system is not None and not isinstance(system, str):
+        raise ValueError("system must be a string or None")
+    if not isinstance(max_tokens, int) or isinstance(max_tokens, bool) or max_tokens < 1:
+        raise ValueError(f"max_tokens must be a positive integer, not {max_tokens!r}")
+    stops = None
+    if stop is not None:
+        if isinstance(stop, str) or not all(isinstance(s, str) and s for s in stop):
+            raise ValueError("stop must be a list of non-empty strings")
+        stops = tuple(stop)
+    return Request(tuple(items), system, max_tokens, stops)

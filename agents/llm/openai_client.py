@@ -1,0 +1,106 @@
+"""Any server speaking the OpenAI chat-completions protocol: llama.cpp, vLLM, Ollama, hosted.
+
+Uses only the standard library, so local models need no extra package. Retries
+with exponential backoff on 429, 5xx and timeouts. The key (argument or
+``OPENAI_API_KEY``; local servers usually need none) goes only into the
+request header.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+import urllib.error
+import urllib.request
+from collections.abc import Mapping, Sequence
+
+from agents.llm.base import Completion, LLMError, Message, make_request
+from agents.llm.pricing import cost_usd
+
+RETRY_STATUS = {408, 409, 429, 500, 502, 503, 504, 529}
+
+
+class OpenAICompatibleClient:
+    def __init__(
+        self,
+        base_url: str,
+        model: str,
+        *,
+        api_key: str | None = None,
+        timeout: float = 120.0,
+        max_retries: int = 6,
+        backoff_s: float = 1.0,
+        prices: Mapping[str, tuple[float, float]] | None = None,
+    ):
+        if not base_url.startswith(("http://", "https://")):
+            raise ValueError(f"base_url must start with http:// or https://, not {base_url!r}")
+        if not model:
+            raise ValueError("OpenAICompatibleClient needs a model name")
+        self.base_url = base_url.rstrip("/")
+        self.model = model
+        self._key = api_key or os.environ.get("OPENAI_API_KEY")
+        self.timeout = timeout
+        self.max_retries = max_retries
+        self.backoff_s = backoff_s
+        self._prices = prices
+
+    def __repr__(self) -> str:  # never shows the key
+        return f"OpenAICompatibleClient({self.base_url!r}, model={self.model!r})"
+
+    def complete(
+        self,
+        messages: Sequence[Message],
+        *,
+        system: str | None = None,
+        max_tokens: int = 1024,
+        stop: Sequence[str] | None = None,
+    ) -> Completion:
+        request = make_request(messages, system, max_tokens, stop)
+        chat = request.to_dict()["messages"]
+        if request.system is not None:
+            chat = [{"role": "system", "content": request.system}, *chat]
+        body: dict = {"model": self.model, "messages": chat, "max_tokens": request.max_tokens}
+        if request.stop:
+            body["stop"] = list(request.stop)
+        start = time.perf_counter()
+        data = self._post("/chat/completions", body)
+        latency = time.perf_counter() - start
+        try:
+            text = data["choices"][0]["message"]["content"] or ""
+        except (KeyError, IndexError, TypeError):
+            raise LLMError(f"malformed chat-completions response: {str(data)[:200]}") from None
+        usage = data.get("usage") or {}
+        n_in = int(usage.get("prompt_tokens", 0))
+        n_out = int(usage.get("completion_tokens", 0))
+        return Completion(
+            text=text,
+            input_tokens=n_in,
+            output_tokens=n_out,
+            model=data.get("model") or self.model,
+            latency_s=latency,
+            cost_usd=cost_usd(self.model, n_in, n_out, self._prices),
+        )
+
+    def _post(self, path: str, body: dict) -> dict:
+        headers = {"Content-Type": "application/json"}
+        if self._key:
+            headers["Authorization"] = f"Bearer {self._key}"
+        payload = json.dumps(body).encode()
+        last = ""
+        for attempt in range(self.max_retries + 1):
+            if attempt:
+                time.sleep(self.backoff_s * 2 ** (attempt - 1))
+            req = urllib.request.Request(self.base_url + path, payload, headers, method="POST")
+            try:
+                with urllib.request.urlopen(req, timeout=self.timeout) as response:
+                    return json.loads(response.read().decode())
+            except urllib.error.HTTPError as error:
+                last = f"HTTP {error.code}: {error.read()[:200].decode(errors='replace')}"
+                if error.code not in RETRY_STATUS:
+                    break
+            except (urllib.error.URLError, TimeoutError, ConnectionError) as error:
+                last = f"{type(error).__name__}: {error}"
+            except json.JSONDecodeError as error:
+                raise LLMError(f"{self.base_url}{path} did not answer JSON: {error}") from None
+        raise LLMError(f"request to {self.base_url}{path} failed: {last}")

@@ -1,0 +1,69 @@
+"""LLM spec strings, parsed in one place for the command line and ``make_agent``.
+
+``anthropic:MODEL``, ``openai:URL#MODEL``, ``replay:DIR`` (or ``replay:DIR#MODEL``)
+and ``scripted:FILE`` (a JSON list of response strings).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from agents.llm.base import LLMClient
+
+SPEC_FORMS = "anthropic:MODEL, openai:URL#MODEL, replay:DIR[#MODEL], scripted:FILE"
+
+
+def make_client(spec: str | LLMClient, *, cache_dir: str | None = None) -> LLMClient:
+    """The client a spec names; with ``cache_dir``, wrapped in a recording cache."""
+    if not isinstance(spec, str):
+        if not hasattr(spec, "complete"):
+            raise ValueError(f"an LLM must be a client object or a spec string ({SPEC_FORMS})")
+        client = spec
+    else:
+        client = _from_string(spec)
+    if cache_dir is not None and not _is_replay(client):
+        from agents.llm.cache import CachedClient
+
+        client = CachedClient(client, cache_dir)
+    return client
+
+
+def _is_replay(client: object) -> bool:
+    return getattr(client, "mode", None) == "replay"
+
+
+def _from_string(spec: str) -> LLMClient:
+    kind, sep, rest = spec.partition(":")
+    if not sep or not rest:
+        raise ValueError(f"malformed LLM spec {spec!r}; expected one of: {SPEC_FORMS}")
+    if kind == "anthropic":
+        from agents.llm.anthropic_client import AnthropicClient
+
+        return AnthropicClient(rest)
+    if kind == "openai":
+        url, hash_, model = rest.rpartition("#")
+        if not hash_ or not url or not model:
+            raise ValueError(f"malformed LLM spec {spec!r}; expected openai:URL#MODEL")
+        from agents.llm.openai_client import OpenAICompatibleClient
+
+        return OpenAICompatibleClient(url, model)
+    if kind == "replay":
+        directory, _, model = rest.partition("#")
+        from agents.llm.cache import CachedClient
+
+        return CachedClient(None, directory, mode="replay", model=model or None)
+    if kind == "scripted":
+        from agents.llm.scripted import ScriptedClient
+
+        path = Path(rest)
+        try:
+            responses = json.loads(path.read_text())
+        except OSError as error:
+            raise ValueError(f"scripted spec: cannot read {rest!r}: {error.strerror}") from None
+        except json.JSONDecodeError as error:
+            raise ValueError(f"scripted spec: {rest!r} is not JSON: {error}") from None
+        if not isinstance(responses, list) or not all(isinstance(r, str) for r in responses):
+            raise ValueError(f"scripted spec: {rest!r} must hold a JSON list of strings")
+        return ScriptedClient(responses)
+    raise ValueError(f"unknown LLM kind {kind!r} in {spec!r}; expected one of: {SPEC_FORMS}")
