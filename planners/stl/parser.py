@@ -565,6 +565,11 @@ def split_preorder(text: str, ctx: _Context | None = None) -> list[str]:
     commas and spaces, keeping ``finally [0,5]`` and ``enter(a, 1)`` whole.
     """
     ctx = ctx or _Context(None, None)
+    body = text.strip()
+    if body.startswith("[") and not body.endswith("]"):
+        ctx.add("the list's '[' is never closed: add ']' (was the answer cut off?)", 0)
+    elif body.endswith("]") and not body.startswith("["):
+        ctx.add("the list ends with ']' but never opens: add '[' at the start", len(body) - 1)
     if _QUOTED_RE.search(text):
         tokens, leftover, last = [], [], 0
         for m in _QUOTED_RE.finditer(text):

@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import json
 import threading
+import time
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
 
 class FakeServer:
-    """Serves queued ``(status, json_body)`` answers on 127.0.0.1 and records each request."""
+    """Serves queued ``(status, json_body[, delay_s])`` answers on 127.0.0.1, recording requests."""
 
     def __init__(self):
-        self.answers: list[tuple[int, dict]] = []
+        self.answers: list[tuple] = []
         self.requests: list[dict] = []
         server = self
 
@@ -22,7 +23,9 @@ class FakeServer:
                 server.requests.append(
                     {"path": self.path, "headers": dict(self.headers), "body": body}
                 )
-                status, answer = server.answers.pop(0) if server.answers else (500, {})
+                status, answer, *delay = server.answers.pop(0) if server.answers else (500, {})
+                if delay:
+                    time.sleep(delay[0])
                 payload = json.dumps(answer).encode()
                 self.send_response(status)
                 self.send_header("Content-Type", "application/json")

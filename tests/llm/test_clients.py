@@ -131,6 +131,24 @@ def test_anthropic_client_gives_up_with_a_clear_error():
             client.complete(USER)
 
 
+def test_anthropic_client_times_out_then_retries():
+    pytest.importorskip("anthropic")
+    from agents.llm import AnthropicClient
+
+    with FakeServer() as server:
+        server.answers += [(200, anthropic_message("late"), 2.0), (200, anthropic_message("ok"))]
+        client = AnthropicClient(
+            "claude-haiku-4-5", api_key=FAKE_KEY, base_url=server.url, timeout=0.5, max_retries=1
+        )
+        assert client.complete(USER).text == "ok"
+        server.answers += [(200, anthropic_message("late"), 2.0)]
+        client = AnthropicClient(
+            "claude-haiku-4-5", api_key=FAKE_KEY, base_url=server.url, timeout=0.5, max_retries=0
+        )
+        with pytest.raises(LLMError, match="Timeout"):
+            client.complete(USER)
+
+
 def test_anthropic_client_without_key(monkeypatch):
     from agents.llm import AnthropicClient
 
