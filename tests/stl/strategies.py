@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 from hypothesis import strategies as st
 
 from planners.stl import (
@@ -11,6 +13,7 @@ from planners.stl import (
     Enter,
     Equiv,
     Finally,
+    Formula,
     Globally,
     Implies,
     Interval,
@@ -23,6 +26,13 @@ from planners.stl import (
 
 REGION_NAMES = ("room1", "room2", "Kitchen", "key_1", "door2")
 
+#: Boxes for the evaluation tests: overlapping, so predicates interact.
+BOXES = {
+    "A": [0.0, 1.0, 0.0, 1.0],
+    "B": [0.5, 2.0, -0.5, 1.5],
+    "C": [-1.0, 0.25, 0.5, 2.0],
+}
+
 times = st.one_of(
     st.integers(0, 20).map(float),
     st.floats(0, 20, allow_nan=False, allow_infinity=False),
@@ -30,7 +40,8 @@ times = st.one_of(
 
 
 @st.composite
-def intervals(draw) -> Interval:
+def free_intervals(draw) -> Interval:
+    """Any interval: the default, integer or arbitrary float bounds, open or closed end."""
     if draw(st.booleans()):
         return Interval()
     a = draw(times)
@@ -38,31 +49,50 @@ def intervals(draw) -> Interval:
     return Interval(a, b)
 
 
-def atoms(regions=REGION_NAMES, agents: int | None = 3, props: bool = True):
-    agent = st.none() if not agents else st.one_of(st.none(), st.integers(0, agents - 1))
-    choices = [
-        st.builds(Enter, st.sampled_from(regions), agent),
-        st.builds(NotEnter, st.sampled_from(regions), agent),
-    ]
+def grid_intervals(dt: float, max_width: int = 4) -> st.SearchStrategy[Interval]:
+    """Intervals whose bounds are multiples of ``dt``, as a monitor on a ``dt`` grid needs."""
+    return st.builds(
+        lambda a, w: Interval(a * dt, INF if w is None else (a + w) * dt),
+        st.integers(0, 3),
+        st.none() | st.integers(0, max_width),
+    )
+
+
+def formulas(
+    regions: Sequence[str] = REGION_NAMES,
+    agents: int | None = 3,
+    *,
+    props: bool = True,
+    each: bool = True,
+    dt: float | None = None,
+    max_width: int = 4,
+    max_leaves: int = 12,
+) -> st.SearchStrategy[Formula]:
+    """Random formulas over ``regions``, every node kind included.
+
+    ``agents`` bounds the agent indices of predicates (None: bare predicates
+    only); ``dt`` puts interval bounds on a grid; ``props`` adds placeholders.
+    """
+    agent = st.none() if not agents else st.none() | st.integers(0, agents - 1)
+    name = st.sampled_from(list(regions))
+    atoms = st.builds(Enter, name, agent) | st.builds(NotEnter, name, agent)
     if props:
-        choices.append(st.integers(1, 9).map(lambda i: Prop(f"prop_{i}")))
-    return st.one_of(*choices)
+        atoms = atoms | st.integers(1, 9).map(lambda i: Prop(f"prop_{i}"))
+    interval = free_intervals() if dt is None else grid_intervals(dt, max_width)
 
-
-def formulas(regions=REGION_NAMES, agents: int | None = 3, props: bool = True, each=True):
-    def extend(children):
+    def extend(kids: st.SearchStrategy[Formula]) -> st.SearchStrategy[Formula]:
         options = [
-            st.builds(Not, children),
-            st.builds(And, children, children),
-            st.builds(Or, children, children),
-            st.builds(Implies, children, children),
-            st.builds(Equiv, children, children),
-            st.builds(Finally, children, intervals()),
-            st.builds(Globally, children, intervals()),
-            st.builds(Until, children, children, intervals()),
+            st.builds(Not, kids),
+            st.builds(And, kids, kids),
+            st.builds(Or, kids, kids),
+            st.builds(Implies, kids, kids),
+            st.builds(Equiv, kids, kids),
+            st.builds(Finally, kids, interval),
+            st.builds(Globally, kids, interval),
+            st.builds(Until, kids, kids, interval),
         ]
         if each:
-            options.append(st.builds(EachAgent, children))
+            options.append(st.builds(EachAgent, kids))
         return st.one_of(*options)
 
-    return st.recursive(atoms(regions, agents, props), extend, max_leaves=12)
+    return st.recursive(atoms, extend, max_leaves=max_leaves)
