@@ -84,7 +84,6 @@ def test_cost_from_the_price_table():
 
 
 def test_anthropic_client_round_trip(monkeypatch):
-    pytest.importorskip("anthropic")
     from agents.llm import AnthropicClient
 
     monkeypatch.delenv("ANTHROPIC_API_KEY", raising=False)
@@ -105,7 +104,6 @@ def test_anthropic_client_round_trip(monkeypatch):
 
 
 def test_anthropic_client_retries_overload_then_succeeds():
-    pytest.importorskip("anthropic")
     from agents.llm import AnthropicClient
 
     overloaded = {"type": "error", "error": {"type": "overloaded_error", "message": "busy"}}
@@ -118,7 +116,6 @@ def test_anthropic_client_retries_overload_then_succeeds():
 
 
 def test_anthropic_client_gives_up_with_a_clear_error():
-    pytest.importorskip("anthropic")
     from agents.llm import AnthropicClient
 
     overloaded = {"type": "error", "error": {"type": "overloaded_error", "message": "busy"}}
@@ -132,7 +129,6 @@ def test_anthropic_client_gives_up_with_a_clear_error():
 
 
 def test_anthropic_client_times_out_then_retries():
-    pytest.importorskip("anthropic")
     from agents.llm import AnthropicClient
 
     with FakeServer() as server:
@@ -212,7 +208,6 @@ def test_cache_records_then_replays_without_calls(tmp_path):
 
 
 def test_cache_never_stores_the_key(tmp_path):
-    pytest.importorskip("anthropic")
     from agents.llm import AnthropicClient
 
     with FakeServer() as server:
