@@ -28,6 +28,7 @@ from planners.stl.formula import (
     Prop,
     U,
 )
+from planners.stl.parser import parse
 from planners.stl.robustness import (
     UnknownRegionError,
     robustness,
@@ -271,10 +272,10 @@ def test_long_signal_is_vectorised() -> None:
     assert out.shape == (n,)
 
 
-def test_infix_text_is_accepted_when_the_parser_exists() -> None:
-    parser = pytest.importorskip("planners.stl.parser")
-    f = parser.parse("F[1,2] enter(P)")
+def test_text_in_either_form_is_accepted() -> None:
+    f = parse("F[1,2] enter(P)")
     assert robustness("F[1,2] enter(P)", traj(X), STRIPS) == robustness(f, traj(X), STRIPS) == 3.0
+    assert robustness(["finally [1,2]", "enter(P)"], traj(X), STRIPS) == 3.0
 
 
 def test_the_documentation_example_runs() -> None:
