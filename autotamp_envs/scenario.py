@@ -1,0 +1,327 @@
+"""What a scenario is: workspace, regions, obstacles, robots, limits, instances, default task.
+
+A scenario is data (``data/scenarios.json``: the facts from the paper's code,
+``data/suite.json``: this project's choices and the instances designed here)
+plus a small subclass of :class:`Scenario` that turns that data into
+:class:`Instance` objects, draws starts, and writes the default task. All the
+machinery (simulation, checker, text, rendering) works on these objects only.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from functools import cache
+from importlib import resources
+from typing import Any, ClassVar
+
+import numpy as np
+
+from autotamp_envs.geometry import Box, Point, as_box, distance_to_box, timed_polyline
+
+#: The hard time limit, where the paper derives it, is the duration of the
+#: correct trajectory when moving at this fraction of vmax (paper, section IV).
+LIMIT_SPEED_FRACTION = 0.8
+
+
+@cache
+def load_data(name: str) -> dict[str, Any]:
+    """One JSON file of ``autotamp_envs/data`` (cached; treat the result as read-only)."""
+    text = resources.files("autotamp_envs").joinpath("data", name).read_text(encoding="utf-8")
+    return json.loads(text)
+
+
+@dataclass(frozen=True)
+class Region:
+    """A named box the task talks about (rooms, keys, doors, goals): never an obstacle."""
+
+    name: str
+    color: str
+    function: str
+    box: Box
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """A static box robots collide with; ``kind`` is ``"wall"`` or ``"inadmissible"``."""
+
+    name: str
+    box: Box
+    kind: str = "wall"
+
+
+@dataclass(frozen=True)
+class Instance:
+    """One variant of a scenario's geometry, with where each piece comes from.
+
+    ``route`` is the reference solution of the default task: per agent, the via
+    points after its start, followed at one common speed after waiting
+    ``delays[i]`` metres' worth of that speed (a delay scales with the speed,
+    so the plan stays collision free at any speed). ``None`` where the
+    scenario computes its reference instead (HouseWorld).
+    """
+
+    name: str
+    regions: tuple[Region, ...]
+    obstacles: tuple[Obstacle, ...]
+    starts: tuple[Point, ...]
+    vmax: float
+    source: str
+    new: bool = False
+    time_limit: float | None = None
+    goal_regions: tuple[str, ...] | None = None
+    route: tuple[tuple[Point, ...], ...] | None = None
+    delays: tuple[float, ...] | None = None
+
+    def region(self, name: str) -> Region:
+        for r in self.regions:
+            if r.name == name:
+                return r
+        raise KeyError(f"no region {name!r} in instance {self.name}")
+
+    def region_boxes(self) -> dict[str, list[float]]:
+        """Region name -> ``[x_min, x_max, y_min, y_max]``, as the STL tools take them."""
+        return {r.name: list(r.box) for r in self.regions}
+
+
+@dataclass(frozen=True)
+class Task:
+    """What one episode asks: instruction, reference STL (infix text), starts, goals, limit.
+
+    ``goals`` are end points the robots must finish at (HouseWorld), ``None``
+    per agent without one; ``goal_regions`` name each agent's goal region
+    (Wall). ``time_limit`` is the hard limit in seconds, ``None`` for none.
+    ``case`` is the dataset index it came from, ``None`` for the default task.
+    """
+
+    instruction: str
+    formula: str
+    starts: tuple[Point, ...]
+    instance: int = 0
+    goals: tuple[Point | None, ...] | None = None
+    goal_regions: tuple[str | None, ...] | None = None
+    time_limit: float | None = None
+    case: int | None = None
+    extra: dict[str, Any] = field(default_factory=dict, compare=False)
+
+
+def _round2(p: Point) -> Point:
+    return (round(float(p[0]), 2) + 0.0, round(float(p[1]), 2) + 0.0)
+
+
+class Scenario:
+    """Base class: subclasses set the class attributes and fill the hooks.
+
+    Hooks: :meth:`build_instances` (data -> instances), :meth:`default_spec`
+    (instruction and reference STL of the default task), and optionally
+    :meth:`sample_starts`, :meth:`sample_goals`, :meth:`reference_plan`.
+    """
+
+    #: Registry name (``HouseWorld1`` ...), also the id ``autotamp/<name>-v0``.
+    name: ClassVar[str]
+    #: Key of the scenario in ``scenarios.json`` and ``suite.json``.
+    data_key: ClassVar[str]
+    n_agents: ClassVar[int]
+    #: Whether plans must end by a hard time limit (HouseWorld2, multi-agent).
+    hard_time_limit: ClassVar[bool] = True
+    #: Half-width of the uniform jitter added to nominal starts (the source's +-0.1).
+    start_jitter: ClassVar[float] = 0.1
+    #: One line for the docs and the text observation.
+    summary: ClassVar[str] = ""
+
+    def __init__(self) -> None:
+        facts = load_data("scenarios.json")[self.data_key]
+        choices = load_data("suite.json")[self.data_key]
+        self.facts = facts
+        self.choices = choices
+        self.workspace: Box = as_box(facts["workspace"])
+        self.radius: float = float(choices["radius"])
+        #: Longest plan accepted where there is no hard limit (the source's tmax).
+        self.horizon: float = float(choices.get("horizon", facts.get("tmax", 50.0)))
+        #: How close (m) a robot must end to its goal point, where the task has one.
+        self.goal_tolerance: float = float(choices.get("goal_tolerance", 0.1))
+        self.instances: tuple[Instance, ...] = tuple(self.build_instances(facts, choices))
+        if not self.instances:
+            raise ValueError(f"{self.name}: no instances")
+
+    # --- hooks -------------------------------------------------------------
+
+    def build_instances(self, facts: dict[str, Any], choices: dict[str, Any]) -> list[Instance]:
+        raise NotImplementedError
+
+    def default_spec(self, instance: Instance) -> tuple[str, str]:
+        """``(instruction, formula)`` of the default task on this instance."""
+        raise NotImplementedError
+
+    def sample_starts(self, instance: Instance, rng: np.random.Generator) -> tuple[Point, ...]:
+        """Nominal starts plus uniform jitter, rounded to 0.01 so the text shows them exactly."""
+        for _ in range(100):
+            starts = tuple(
+                _round2(
+                    (
+                        x + rng.uniform(-self.start_jitter, self.start_jitter),
+                        y + rng.uniform(-self.start_jitter, self.start_jitter),
+                    )
+                )
+                for x, y in instance.starts
+            )
+            if self.starts_clear(instance, starts):
+                return starts
+        raise RuntimeError(f"{self.name}: could not draw clear starts")  # pragma: no cover
+
+    def sample_goals(
+        self, instance: Instance, rng: np.random.Generator
+    ) -> tuple[Point | None, ...] | None:
+        """End points the robots must finish at; none by default."""
+        return None
+
+    def reference_plan(
+        self,
+        instance: Instance,
+        starts: tuple[Point, ...],
+        goals: tuple[Point | None, ...] | None,
+        speed: float,
+    ) -> list[np.ndarray]:
+        """A correct plan of the default task at ``speed``: the instance's route data."""
+        if instance.route is None:
+            raise NotImplementedError(f"{self.name}/{instance.name} has no reference route")
+        delays = instance.delays or (0.0,) * self.n_agents
+        return [
+            timed_polyline([start, *via], speed, delay / speed)
+            for start, via, delay in zip(starts, instance.route, delays, strict=True)
+        ]
+
+    # --- shared -------------------------------------------------------------
+
+    def starts_clear(self, instance: Instance, starts: tuple[Point, ...]) -> bool:
+        """No start touches an obstacle or another robot, all inside the workspace."""
+        r = self.radius
+        x0, x1, y0, y1 = self.workspace
+        for i, p in enumerate(starts):
+            if not (x0 + r <= p[0] <= x1 - r and y0 + r <= p[1] <= y1 - r):
+                return False
+            if any(distance_to_box(o.box, p) <= r * 1.05 for o in instance.obstacles):
+                return False
+            for q in starts[:i]:
+                if math.hypot(p[0] - q[0], p[1] - q[1]) <= 2.1 * r:
+                    return False
+        return True
+
+    def instance_index(self, instance: int | str) -> int:
+        """Index of an instance given by index or by name."""
+        if isinstance(instance, str):
+            names = [inst.name for inst in self.instances]
+            if instance not in names:
+                raise ValueError(f"{self.name} has no instance {instance!r}; instances: {names}")
+            return names.index(instance)
+        idx = int(instance)
+        if not 0 <= idx < len(self.instances):
+            raise ValueError(
+                f"{self.name} has instances 0..{len(self.instances) - 1}, got {instance!r}"
+            )
+        return idx
+
+    def derived_time_limit(
+        self,
+        instance: Instance,
+        starts: tuple[Point, ...],
+        goals: tuple[Point | None, ...] | None,
+    ) -> float:
+        """Duration of the reference plan at 0.8 vmax, rounded up to 0.01 s (paper, IV)."""
+        speed = LIMIT_SPEED_FRACTION * instance.vmax
+        plans = self.reference_plan(instance, starts, goals, speed)
+        duration = max(float(p[-1, 2]) for p in plans)
+        return math.ceil(duration * 100 - 1e-9) / 100
+
+    def time_limit_for(
+        self,
+        instance: Instance,
+        starts: tuple[Point, ...],
+        goals: tuple[Point | None, ...] | None,
+    ) -> float | None:
+        """The hard limit: the source's where it gives one, else derived; ``None`` without."""
+        if not self.hard_time_limit:
+            return None
+        if instance.time_limit is not None:
+            return float(instance.time_limit)
+        return self.derived_time_limit(instance, starts, goals)
+
+    def default_task(self, instance: int, rng: np.random.Generator) -> Task:
+        """The task of an episode reset without a dataset case: a start drawn from ``rng``."""
+        inst = self.instances[instance]
+        starts = self.sample_starts(inst, rng)
+        goals = self.sample_goals(inst, rng)
+        instruction, formula = self.default_spec(inst)
+        return Task(
+            instruction=instruction,
+            formula=formula,
+            starts=starts,
+            instance=instance,
+            goals=goals,
+            goal_regions=inst.goal_regions,
+            time_limit=self.time_limit_for(inst, starts, goals),
+        )
+
+    def plan_horizon(self, task: Task) -> float:
+        """Longest plan accepted: the hard limit, or the scenario's horizon without one."""
+        return float(task.time_limit) if task.time_limit is not None else self.horizon
+
+    def planning_problem(self, formula: Any, task: Task) -> Any:
+        """A :class:`planners.planner.PlanningProblem` for ``formula`` on this task's geometry.
+
+        ``formula`` is what the method produced (a Formula or infix text), never
+        taken from the task: the reference STL is the checker's, not the planner's.
+        """
+        from planners.planner import PlanningProblem  # lazy: heavier than the envs need
+
+        inst = self.instances[task.instance]
+        goals = None  # end points go to the planner only where every robot has one
+        if task.goals is not None and all(g is not None for g in task.goals):
+            goals = [list(g) for g in task.goals]
+        return PlanningProblem(
+            formula,
+            inst.region_boxes(),
+            [list(s) for s in task.starts],
+            obstacles=[list(o.box) for o in inst.obstacles],
+            goals=goals,
+            workspace=list(self.workspace),
+            radius=self.radius,
+            vmax=inst.vmax,
+            horizon=self.plan_horizon(task),
+        )
+
+    def __repr__(self) -> str:
+        return f"<{type(self).__name__} {self.name}: {len(self.instances)} instance(s)>"
+
+
+def regions_from(raw: list[dict[str, Any]]) -> tuple[Region, ...]:
+    """Regions from the data files' ``{"name", "color", "function", "box"}`` records."""
+    return tuple(
+        Region(str(r["name"]), str(r["color"]), str(r["function"]), as_box(r["box"])) for r in raw
+    )
+
+
+def walls_from(
+    raw: list[list[float]], inadmissible: list[float] | None = None
+) -> tuple[Obstacle, ...]:
+    """Obstacles from boxes, named ``wall1``...; a box equal to ``inadmissible`` gets that kind."""
+    out: list[Obstacle] = []
+    square = None if inadmissible is None else as_box(inadmissible)
+    n = 0
+    for box in raw:
+        b = as_box(box)
+        if square is not None and b == square:
+            out.append(Obstacle("inadmissible square", b, "inadmissible"))
+        else:
+            n += 1
+            out.append(Obstacle(f"wall{n}", b))
+    return tuple(out)
+
+
+def points_from(raw: list[list[float]]) -> tuple[Point, ...]:
+    return tuple((float(p[0]), float(p[1])) for p in raw)
+
+
+def route_from(raw: list[list[list[float]]] | None) -> tuple[tuple[Point, ...], ...] | None:
+    return None if raw is None else tuple(points_from(r) for r in raw)

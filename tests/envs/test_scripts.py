@@ -1,0 +1,40 @@
+"""The example scripts and the benchmark run end to end (tiny sizes; not timed)."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+
+from agents.bench import env as bench
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+def _load(name: str):
+    spec = importlib.util.spec_from_file_location(name, EXAMPLES / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_render_example_writes_one_png_per_scenario(tmp_path, capsys) -> None:
+    assert _load("render_scenarios").main(["--out", str(tmp_path)]) == 0
+    pngs = sorted(p.name for p in tmp_path.glob("*.png"))
+    assert len(pngs) == 6 and all(p.read_bytes()[:4] == b"\x89PNG" for p in tmp_path.iterdir())
+    assert capsys.readouterr().out.count("success=True") == 6
+
+
+def test_random_velocity_example(capsys) -> None:
+    assert (
+        _load("random_velocity_policy").main(["--scenario", "Overcooked", "--episodes", "2"]) == 0
+    )
+    assert capsys.readouterr().out.count("episode ") == 2
+
+
+def test_bench_env_main(capsys) -> None:
+    assert bench.main(["--repeats", "2", "--velocity-steps", "20", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["scenario"] == "Wall" and out["waypoints_step"]["agents"] == 4
+    assert out["waypoints_step"]["success_rate"] == 1.0
+    assert out["velocity"]["steps"] == 20 and out["velocity"]["total_s"] > 0
