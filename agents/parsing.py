@@ -21,9 +21,20 @@ import numpy as np
 from planners.stl import Formula, as_formula, check_syntax
 from planners.stl.parser import Regions
 
+_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+
 
 class ResponseParseError(ValueError):
-    """The answer holds nothing of the expected form; the message says what was expected."""
+    """The answer holds nothing of the expected form; the message says what was expected.
+
+    ``source`` is the text that was read as the answer (e.g. the formula after
+    ``STL:``) when there was one; ``problems`` the individual messages.
+    """
+
+    def __init__(self, message: str, *, source: str | None = None, problems=None):
+        super().__init__(message)
+        self.source = source
+        self.problems = list(problems) if problems else [message]
 
 
 def _clean_lines(text: str) -> list[str]:
@@ -33,7 +44,9 @@ def _clean_lines(text: str) -> list[str]:
         stripped = line.strip()
         if stripped.startswith("```"):
             continue
-        lines.append(re.sub(r"^[>*_`#\-\s]+", "", stripped).replace("**", "").replace("`", ""))
+        # Quote marks, headings and bullets ("- ", "* "), but not a minus sign: "-1.2, 0, 0".
+        unmarked = re.sub(r"^(?:[>#]+\s*|[-*+]\s+)+", "", stripped)
+        lines.append(unmarked.replace("**", "").replace("__", "").replace("`", ""))
     return lines
 
 
@@ -83,8 +96,53 @@ def extract_stl(
     problems = check_syntax(value, regions, n_agents=n_agents)
     if problems:
         detail = "; ".join(p.message for p in problems)
-        raise ResponseParseError(f"the STL formula {value[:300]!r} has problems: {detail}")
+        raise ResponseParseError(
+            f"the STL formula {value[:300]!r} has problems: {detail}",
+            source=value,
+            problems=[p.message for p in problems],
+        )
     return as_formula(value), value
+
+
+def extract_lifting(text: str) -> tuple[dict[str, Formula], str]:
+    """NL2TL stage 1: the ``prop_k: enter(R)`` lines and the final ``LIFTED:`` sentence."""
+    if not isinstance(text, str) or not text.strip():
+        raise ResponseParseError("the answer is empty; list 'prop_k: enter(R)' lines, then LIFTED:")
+    lifted = _labelled(text, "LIFTED")
+    if not lifted:
+        raise ResponseParseError("no line starts with 'LIFTED:'; end with 'LIFTED: <sentence>'")
+    sentence = lifted[-1][2]
+    props: dict[str, Formula] = {}
+    for line in _clean_lines(text):
+        m = re.match(r"(prop_?\d+)\s*[:=]\s*(.+)$", line, re.IGNORECASE)
+        if not m:
+            continue
+        name, value = m.group(1), m.group(2).strip().strip("'\"").rstrip(".;,")
+        problems = check_syntax(value, form="infix")
+        if problems:
+            raise ResponseParseError(
+                f"'{name}: {value}' is not a predicate: {problems[0].message}", source=value
+            )
+        props[name] = as_formula(value)
+    if not props:
+        raise ResponseParseError("no 'prop_k: enter(R)' lines found before LIFTED:")
+    return props, sentence
+
+
+def extract_ratings(text: str, n: int) -> list[float]:
+    """SayCan: one ``k: p`` line per numbered candidate (1..n); missing ones rate 0."""
+    if not isinstance(text, str):
+        raise ResponseParseError("the answer is not text")
+    ratings = [0.0] * n
+    found = 0
+    for line in _clean_lines(text):
+        m = re.match(rf"^(\d+)\s*[:.)]\s*({_NUMBER})\s*$", line)
+        if m and 1 <= int(m.group(1)) <= n:
+            ratings[int(m.group(1)) - 1] = min(1.0, max(0.0, float(m.group(2))))
+            found += 1
+    if not found:
+        raise ResponseParseError(f"no ratings found; write one line 'k: p' for k = 1..{n}")
+    return ratings
 
 
 _REGION_ITEM_RE = re.compile(r"^(?:enter\s*\(\s*)?([A-Za-z_][A-Za-z0-9_]*)\s*\)?$")
@@ -144,7 +202,6 @@ def extract_plan(
     return plans
 
 
-_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 _TRIPLE_LINE_RE = re.compile(
     rf"^[\[(]?\s*({_NUMBER})\s*[,\s]\s*({_NUMBER})\s*[,\s]\s*({_NUMBER})\s*[\])]?\s*,?$"
 )
@@ -191,4 +248,11 @@ def extract_waypoints(text: str, agents: list[str] | None = None) -> dict[str, n
     return {n: np.array(rows[n], dtype=float) for n in names}
 
 
-__all__ = ["ResponseParseError", "extract_plan", "extract_stl", "extract_waypoints"]
+__all__ = [
+    "ResponseParseError",
+    "extract_lifting",
+    "extract_plan",
+    "extract_ratings",
+    "extract_stl",
+    "extract_waypoints",
+]

@@ -71,9 +71,11 @@ def test_extract_plan_multi_agent():
 
 
 def test_extract_waypoints_single_agent():
-    answer = "Here you go:\n0, 0, 0\n(1.5, -2e-1, 1.0)\n[2 3 4]\nDone."
+    answer = "Here you go:\n0, 0, 0\n(1.5, -2e-1, 1.0)\n[2 3 4]\n-1.25, -0.5, 5\n- 7, 8, 9\nDone."
     plan = extract_waypoints(answer)
-    np.testing.assert_allclose(plan["agent_0"], [[0, 0, 0], [1.5, -0.2, 1.0], [2, 3, 4]])
+    np.testing.assert_allclose(
+        plan["agent_0"], [[0, 0, 0], [1.5, -0.2, 1.0], [2, 3, 4], [-1.25, -0.5, 5], [7, 8, 9]]
+    )
     inline = extract_waypoints("Waypoints: [(0, 0, 0), (1, 1, 1)]")
     assert inline["agent_0"].shape == (2, 3)
     with pytest.raises(ResponseParseError, match="three numbers"):
