@@ -1,0 +1,328 @@
+"""``autotamp bench planner``: the STL planner on reference problems, checked in simulation.
+
+For every scenario (or ``--scenario``), every instance, ``--cases`` start (and
+goal) draws per instance and every reference task, it builds the planning
+problem with ``Scenario.planning_problem``, solves it with ``STLPlanner``,
+executes the plan in the environment's pymunk simulation and judges the
+executed trajectories with the environment's checker (collisions, vmax, time
+limit, goal, STL robustness of the same formula). It prints per scenario:
+problems, solved, verified in simulation, median and 95th-percentile solve
+time, mean robustness; ``--json`` writes one row per problem.
+
+Reference tasks: each scenario's default task (``Scenario.default_spec``:
+Chip's Challenge keys before doors and every goal, Overcooked's ingredients
+then CookingRoom, Rover's observation/transmit/charge rules, Wall's goals);
+for HouseWorld1 also the ten HouseWorld task types of the paper's
+instructions (``HOUSEWORLD_TASKS``, written for this benchmark). When the
+dataset of cases exists (``autotamp_envs.dataset.load``) its distinct
+planning problems are used instead (``--cases`` of them spread over the list,
+0 for all; ``--source`` forces one or the other).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import platform
+import statistics
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: HouseWorld task types (the ten instructions of the paper's HouseWorld, one
+#: formula each, written here; colours: MasterBedroom green, Bedroom pink,
+#: RestRoom yellow, RestRoom2 red, Kitchen cyan, LivingRoom and ExerciseRoom
+#: blue, DiningRoom purple).
+_ROOMS = [
+    "Kitchen",
+    "RestRoom2",
+    "MasterBedroom",
+    "Bedroom",
+    "LivingRoom",
+    "ExerciseRoom",
+    "RestRoom",
+    "DiningRoom",
+]
+
+
+def _all_rooms(extra: str = "") -> str:
+    return " & ".join(f"F enter({r})" for r in _ROOMS) + extra
+
+
+HOUSEWORLD_TASKS: dict[str, str] = {
+    "task01": "F (enter(MasterBedroom) & F enter(RestRoom))",
+    "task02": "F (enter(RestRoom) & F (enter(Bedroom) & F enter(RestRoom2))) & "
+    "F (enter(Kitchen) & F enter(RestRoom2)) & F (enter(DiningRoom) & F enter(RestRoom2))",
+    "task03": "F (enter(MasterBedroom) & F enter(RestRoom)) & G !enter(LivingRoom)",
+    "task04": "F (enter(Kitchen) & F (G[0,5] enter(Bedroom) & F enter(RestRoom))) & "
+    "G !enter(LivingRoom) & G !enter(ExerciseRoom)",
+    "task05": "F enter(Bedroom) & F enter(DiningRoom) & G !enter(RestRoom2)",
+    "task06": " & ".join(f"F enter({r})" for r in _ROOMS if r not in ("Bedroom", "Kitchen"))
+    + " & G !enter(Bedroom) & G !enter(Kitchen)",
+    "task07": "(!enter(RestRoom) U enter(Kitchen)) & (!enter(RestRoom2) U enter(Kitchen)) & "
+    "F enter(RestRoom) & F enter(RestRoom2) & G !enter(LivingRoom) & G !enter(ExerciseRoom)",
+    "task08": "F (enter(Kitchen) & F (G[0,10] enter(Bedroom) & F (enter(LivingRoom) & "
+    "F enter(Kitchen)))) & G !enter(ExerciseRoom)",
+    "task09": _all_rooms(" & (!enter(Bedroom) U enter(LivingRoom))"),
+    "task10": _all_rooms(
+        "".join(f" & (!enter({r}) U enter(LivingRoom))" for r in _ROOMS if r != "LivingRoom")
+        + "".join(
+            f" & F (enter({r}) & F enter(ExerciseRoom))"
+            for r in _ROOMS
+            if r not in ("LivingRoom", "ExerciseRoom")
+        )
+    ),
+}
+
+SCENARIOS = ("HouseWorld1", "HouseWorld2", "ChipsChallenge", "Overcooked", "Rover", "Wall")
+
+
+@dataclass
+class Case:
+    """One reference problem: a scenario task and the formula to plan for."""
+
+    scenario: str
+    instance: int
+    draw: int
+    label: str
+    task: Any  # autotamp_envs.scenario.Task
+    formula: str
+
+
+def reference_cases(name: str, cases: int, seed: int, source: str = "auto") -> list[Case]:
+    """The problems of one scenario: dataset cases (``source`` "dataset", or "auto" when the
+    dataset is there), else the scenario's default task and the HouseWorld task types on
+    ``cases`` start draws per instance."""
+    import autotamp_envs
+
+    if source in ("auto", "dataset"):
+        found = _dataset_cases(name, cases)
+        if found is not None:
+            return found
+        if source == "dataset":
+            raise RuntimeError("no dataset of cases (autotamp_envs.dataset) is available")
+    sc = autotamp_envs.get_scenario(name)
+    out: list[Case] = []
+    for i in range(len(sc.instances)):
+        for k in range(cases):
+            rng = np.random.default_rng([seed, i, k])
+            task = sc.default_task(i, rng)
+            out.append(Case(name, i, k, "default", task, task.formula))
+            if name == "HouseWorld1":
+                for label, formula in HOUSEWORLD_TASKS.items():
+                    if formula != task.formula:
+                        out.append(Case(name, i, k, label, task, formula))
+    return out
+
+
+def _dataset_cases(name: str, cases: int) -> list[Case] | None:
+    """Distinct planning problems of the dataset (paraphrases of one task share one),
+    ``cases`` of them spread evenly over the list (0: all); None without a dataset."""
+    try:
+        from autotamp_envs import dataset  # type: ignore[attr-defined]
+
+        loaded = dataset.load(name)
+    except (ImportError, AttributeError, OSError, KeyError, ValueError):
+        return None
+    unique: dict[tuple, Any] = {}
+    for c in loaded:
+        key = (c.instance, c.task.formula, c.task.starts, c.task.goals, c.task.time_limit)
+        unique.setdefault(key, c)
+    picked = list(unique.values())
+    if 0 < cases < len(picked):
+        idx = np.unique(np.linspace(0, len(picked) - 1, cases).round().astype(int))
+        picked = [picked[k] for k in idx]
+    return [
+        Case(name, c.instance, c.draw, f"t{c.task_number:02d}", c.task, c.task.formula)
+        for c in picked
+    ]
+
+
+def run_case(
+    case: Case, *, timeout: float, seed: int, simulate: bool, polish: bool = False
+) -> dict[str, Any]:
+    """Plan one case, execute the plan in the simulation, judge it; one JSON-able row."""
+    import autotamp_envs
+    from planners.planning import STLPlanner
+
+    sc = autotamp_envs.get_scenario(case.scenario)
+    problem = sc.planning_problem(case.formula, case.task)
+    result = STLPlanner(seed=seed, timeout=timeout, polish=polish).solve(problem)
+    row: dict[str, Any] = {
+        "scenario": case.scenario,
+        "instance": sc.instances[case.instance].name,
+        "draw": case.draw,
+        "task": case.label,
+        "formula": case.formula,
+        "status": result.status,
+        "solved": result.solved,
+        "robustness": result.robustness,
+        "solve_time": result.solve_time,
+        "iterations": result.iterations,
+        "mechanism": result.mechanism,
+        "duration": result.duration,
+        "horizon": problem.horizon,
+        "waypoints": [len(w) for w in result.waypoints],
+        "message": result.message,
+    }
+    if simulate and result.waypoints:
+        row.update(simulate_plan(sc, case, problem, result.waypoints))
+    else:
+        row.update({"sim_success": False, "sim_robustness": None, "sim_violations": []})
+    return row
+
+
+def simulate_plan(sc: Any, case: Case, problem: Any, plans: list[np.ndarray]) -> dict[str, Any]:
+    """Execute plans the way an environment step does and judge them with its checker."""
+    from autotamp_envs.checker import check
+    from autotamp_envs.sim import World, execute_plans
+
+    inst = sc.instances[case.instance]
+    world = World(
+        sc.workspace,
+        [(o.name, o.box) for o in inst.obstacles],
+        sc.radius,
+        case.task.starts,
+        vmax=inst.vmax,
+    )
+    trajectories = execute_plans(world, plans)
+    outcome = check(
+        sc, case.task, problem.formula, plans, trajectories, world.contacts, with_states=False
+    )
+    return {
+        "sim_success": bool(outcome.success),
+        "sim_robustness": float(outcome.robustness),
+        "sim_violations": [v for per in outcome.violations for v in per][:5],
+    }
+
+
+def _percentile(values: list[float], q: float) -> float:
+    return float(np.percentile(values, q)) if values else math.nan
+
+
+def summarize(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per scenario: problems, solved, verified in simulation, median/p95 time, mean rho."""
+    out = []
+    for name in dict.fromkeys(r["scenario"] for r in rows):
+        rs = [r for r in rows if r["scenario"] == name]
+        times = [r["solve_time"] for r in rs]
+        rhos = [r["robustness"] for r in rs if r["solved"]]
+        out.append(
+            {
+                "scenario": name,
+                "problems": len(rs),
+                "solved": sum(r["solved"] for r in rs),
+                "verified_in_sim": sum(bool(r["sim_success"]) for r in rs),
+                "median_s": statistics.median(times) if times else math.nan,
+                "p95_s": _percentile(times, 95),
+                "max_s": max(times) if times else math.nan,
+                "mean_robustness": statistics.fmean(rhos) if rhos else math.nan,
+            }
+        )
+    return out
+
+
+def format_table(summary: list[dict[str, Any]]) -> str:
+    head = (
+        f"{'scenario':<15} {'problems':>8} {'solved':>7} {'in sim':>7} "
+        f"{'median s':>9} {'p95 s':>7} {'max s':>7} {'mean rho':>9}"
+    )
+    lines = [head, "-" * len(head)]
+    for s in summary:
+        lines.append(
+            f"{s['scenario']:<15} {s['problems']:>8} {s['solved']:>7} {s['verified_in_sim']:>7} "
+            f"{s['median_s']:>9.3f} {s['p95_s']:>7.3f} {s['max_s']:>7.3f} "
+            f"{s['mean_robustness']:>9.3f}"
+        )
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the benchmark, print the table, write the rows (``--json``)."""
+    parser = argparse.ArgumentParser(
+        prog="autotamp bench planner", description=(__doc__ or "").splitlines()[0]
+    )
+    parser.add_argument(
+        "--scenario",
+        action="append",
+        choices=SCENARIOS,
+        help="scenario to run (repeatable; default: all six)",
+    )
+    parser.add_argument(
+        "--cases",
+        type=int,
+        default=5,
+        help="start draws per instance; with the dataset: distinct cases per scenario, "
+        "0 for all [5]",
+    )
+    parser.add_argument(
+        "--source",
+        choices=("auto", "dataset", "reference"),
+        default="auto",
+        help="dataset cases (auto: when the dataset exists) or reference problems [auto]",
+    )
+    parser.add_argument("--timeout", type=float, default=30.0, help="planner budget, s [30]")
+    parser.add_argument("--seed", type=int, default=0, help="draws and planner seed [0]")
+    parser.add_argument(
+        "--json",
+        default="runs/bench_planner.json",
+        help="where to write the rows ('-' for stdout, '' for none)",
+    )
+    parser.add_argument("--no-sim", action="store_true", help="skip executing the plans")
+    parser.add_argument(
+        "--polish", action="store_true", help="run the NLP on every seed (planner polish=True)"
+    )
+    parser.add_argument("--quiet", action="store_true", help="no per-problem lines")
+    args = parser.parse_args(argv)
+    if args.cases < 0 or (args.cases == 0 and args.source == "reference"):
+        parser.error("--cases must be at least 1 (0 = all dataset cases)")
+    try:
+        import autotamp_envs  # noqa: F401
+    except ImportError as exc:  # pragma: no cover - the package ships with autotamp
+        print(f"autotamp bench planner needs autotamp_envs: {exc}", file=sys.stderr)
+        return 2
+    names = args.scenario or list(SCENARIOS)
+    rows: list[dict[str, Any]] = []
+    t0 = time.perf_counter()
+    for name in names:
+        for case in reference_cases(name, args.cases, args.seed, args.source):
+            row = run_case(
+                case,
+                timeout=args.timeout,
+                seed=args.seed,
+                simulate=not args.no_sim,
+                polish=args.polish,
+            )
+            rows.append(row)
+            if not args.quiet:
+                print(
+                    f"{row['scenario']:<15} {row['instance']:<12} draw {row['draw']:<3} "
+                    f"{row['task']:<8} {row['status']:<10} "
+                    f"sim={'ok' if row['sim_success'] else '--'} "
+                    f"{row['solve_time']:7.3f}s rho={row['robustness']:.3f} {row['mechanism']}",
+                    flush=True,
+                )
+    summary = summarize(rows)
+    print(format_table(summary))
+    print(
+        f"total {time.perf_counter() - t0:.1f} s on {platform.machine()} / "
+        f"{platform.python_implementation()} {platform.python_version()}"
+    )
+    payload = {"summary": summary, "rows": rows, "args": vars(args)}
+    if args.json == "-":
+        json.dump(payload, sys.stdout, indent=1, default=float)
+    elif args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        with open(args.json, "w", encoding="utf-8") as fh:
+            json.dump(payload, fh, indent=1, default=float)
+        print(f"rows written to {args.json}")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

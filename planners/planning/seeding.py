@@ -1,0 +1,504 @@
+"""Discrete search over visit orders and agent-to-target assignments.
+
+A candidate is, per agent, a sequence of targets (regions to visit, from
+:mod:`planners.planning.spec`). It becomes a timed plan by chaining shortest
+collision-free paths (:mod:`planners.planning.roadmap`) at a fraction of vmax,
+dwelling where the formula asks to stay, and ending at the goal. Candidates
+are ranked by *exact* robustness of each top-level conjunct (the sum of their
+violations, then the duration), with a beam search appending one
+(agent, target) at a time. The greedy nearest-target completion is what the
+first beam level amounts to; the other beam entries are what rescues the
+cases where greedy is wrong (a key that must come before a nearer door).
+"""
+
+from __future__ import annotations
+
+import importlib
+import itertools
+import math
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from planners.planning.geometry import interpolate, segments_hit_boxes
+from planners.planning.problem import PlanningProblem
+from planners.planning.roadmap import Roadmap, shrink_box
+from planners.planning.spec import Target, TaskReading
+from planners.planning.verify import hold_until, required_duration
+from planners.stl.formula import Formula
+from planners.stl.robustness import robustness
+
+State = tuple[tuple[int, ...], ...]
+
+
+@dataclass
+class Candidate:
+    """A seed plan with its exact scores."""
+
+    state: State
+    waypoints: list[np.ndarray]
+    robustness: float
+    violation: float  # sum over conjuncts of min(rho, 0), horizon overrun included
+    duration: float
+    source: str
+    crossings: int = 0  # legs that had to cross a region the task keeps out of
+    late: bool = False  # longer than the horizon even at the full speed limit
+
+    @property
+    def key(self) -> tuple[int, float, float]:
+        return (self.crossings, -round(self.violation, 9), self.duration)
+
+
+def region_margin(box: np.ndarray, depth: float = 0.4) -> float:
+    """How deep inside a region the seed aims: ``depth`` times its smaller half-extent."""
+    return depth * 0.5 * float(min(box[1] - box[0], box[3] - box[2]))
+
+
+class SeedBuilder:
+    """Turns per-agent target sequences into timed plans, and scores them."""
+
+    def __init__(
+        self,
+        problem: PlanningProblem,
+        reading: TaskReading,
+        *,
+        clearance: float,
+        speed: float,
+        avoid_margin: float,
+        depth: float = 0.4,
+    ) -> None:
+        self.problem = problem
+        self.reading = reading
+        self.targets: list[Target] = reading.targets
+        self.clearance = clearance
+        self.speed = speed
+        ws = np.array(problem.workspace, dtype=float)
+        r = problem.radius
+        self.workspace = np.array([ws[0] + r, ws[1] - r, ws[2] + r, ws[3] - r])
+        obs = np.array(problem.obstacles, dtype=float).reshape(-1, 4)
+        self.hard = obs + np.array([-clearance, clearance, -clearance, clearance])
+        self.region_boxes = {k: np.array(v, dtype=float) for k, v in problem.regions.items()}
+        self.avoid_margin = avoid_margin
+        self.inner = {
+            name: shrink_box(box, region_margin(box, depth))
+            for name, box in self.region_boxes.items()
+        }
+        # where several robots end in one region, they park less deep (room for all)
+        self.shallow = {
+            name: shrink_box(box, region_margin(box, 0.5 * depth))
+            for name, box in self.region_boxes.items()
+        }
+        self._roadmaps: dict[frozenset[str], Roadmap] = {}
+        self._legs: dict[tuple, tuple[float, np.ndarray | None, int]] = {}
+        self._crossings = 0
+        self.evaluations = 0
+        self.formula = problem.formula
+        regions = dict(problem.regions)
+        self._regions = regions
+        self.min_duration = required_duration(problem)
+        self.min_margin = min(
+            (region_margin(self.region_boxes[t.region], depth) for t in self.targets),
+            default=0.05 * problem.scale,
+        )
+
+    # --- geometry -------------------------------------------------------------
+
+    def roadmap(self, blocked: frozenset[str]) -> Roadmap:
+        rm = self._roadmaps.get(blocked)
+        if rm is None:
+            extra = [
+                self.region_boxes[name] + np.array([-1, 1, -1, 1]) * self.avoid_margin
+                for name in sorted(blocked)
+            ]
+            boxes = np.vstack([self.hard, *extra]) if extra else self.hard
+            rm = Roadmap(boxes, self.workspace, self.problem.scale)
+            self._roadmaps[blocked] = rm
+        return rm
+
+    def _candidates(
+        self, region: str, q: np.ndarray, rm: Roadmap, deep: bool = False
+    ) -> np.ndarray:
+        box = self.shallow[region] if deep else self.inner[region]
+        xs = np.linspace(box[0], box[1], 5)
+        ys = np.linspace(box[2], box[3], 5)
+        grid = np.array([(x, y) for x in xs for y in ys])
+        proj = np.column_stack(
+            [
+                np.clip(np.vstack([q[None, :], rm.nodes])[:, 0], box[0], box[1]),
+                np.clip(np.vstack([q[None, :], rm.nodes])[:, 1], box[2], box[3]),
+            ]
+        )
+        pts = np.vstack([proj, grid])
+        return pts[rm.free(pts)]
+
+    def leg(
+        self,
+        q: np.ndarray,
+        region: str | None,
+        point: np.ndarray | None,
+        blocked: frozenset[str],
+        *,
+        deep: bool = False,
+    ) -> tuple[float, np.ndarray | None, int]:
+        """Shortest path from q to the region (its deep part) or to a point.
+
+        Tries with the blocked regions kept out first; if that has no path,
+        allows them and reports how many it crosses (the search ranks such
+        legs last).
+        """
+        key = (
+            round(float(q[0]), 9),
+            round(float(q[1]), 9),
+            region,
+            None if point is None else (round(float(point[0]), 9), round(float(point[1]), 9)),
+            blocked,
+            deep,
+        )
+        hit = self._legs.get(key)
+        if hit is not None:
+            return hit
+        out: tuple[float, np.ndarray | None, int] = (math.inf, None, 0)
+        tiers = [blocked, frozenset()] if blocked else [frozenset()]
+        for level, tier in enumerate(tiers):
+            rm = self.roadmap(tier)
+            cands = point[None, :] if point is not None else self._candidates(region, q, rm, deep)
+            if cands.shape[0] == 0:
+                continue
+            costs, paths = rm.paths_to(q, cands, best_only=not deep)
+            i = int(np.argmin(costs))
+            if deep and math.isfinite(costs[i]):
+                # park at the far side of the region (from where the path enters it),
+                # leaving room for the robots that come after
+                ok = np.flatnonzero(np.isfinite(costs))
+                far = np.linalg.norm(cands[ok] - cands[i], axis=1)
+                i = int(ok[np.argmax(far)])
+                costs, paths = rm.paths_to(q, cands[i : i + 1])
+                cands, i = cands[i : i + 1], 0
+            if math.isfinite(costs[i]):
+                crossed = 0
+                if level > 0:
+                    path = paths[i]
+                    boxes = np.array([self.region_boxes[b] for b in sorted(blocked)])
+                    crossed = int(np.sum(np.any(segments_hit_boxes(path[:-1], path[1:], boxes), 0)))
+                out = (float(costs[i]), paths[i], crossed)
+                break
+        self._legs[key] = out
+        return out
+
+    def append_cost(self, parent: Candidate, child: State) -> float:
+        """Length of the leg a child adds to its parent (the greedy nearest-target order)."""
+        changed = [i for i, (o, c) in enumerate(zip(parent.state, child, strict=True)) if o != c]
+        if not changed:
+            return 0.0
+        a = changed[0]
+        old, seq = parent.state[a], child[a]
+        # the changed agent visits seq[k] after seq[k-1]: cost from there
+        k = next((i for i in range(len(seq)) if i >= len(old) or seq[i] != old[i]), len(seq) - 1)
+        tgt = self.targets[seq[k]]
+        plan = parent.waypoints[a]
+        if k == 0:
+            q = self.problem.starts[a].astype(float)
+        else:
+            prev = self.targets[seq[k - 1]]
+            box = self.region_boxes[prev.region]
+            inside = (
+                (plan[:, 0] > box[0])
+                & (plan[:, 0] < box[1])
+                & (plan[:, 1] > box[2])
+                & (plan[:, 1] < box[3])
+            )
+            q = plan[np.flatnonzero(inside)[-1], :2] if np.any(inside) else plan[-1, :2]
+        box = self.inner[tgt.region]
+        p = np.clip(q, [box[0], box[2]], [box[1], box[3]])
+        return float(np.linalg.norm(p - q))
+
+    # --- plans ------------------------------------------------------------------
+
+    def build(self, state: State, *, improve: bool = False) -> list[np.ndarray] | None:
+        """The timed plan of a state; None when some leg has no path.
+
+        Each visit goes to the nearest deep point of its region (greedy); with
+        ``improve`` the visit points are then moved, one at a time, to where
+        the detour via them (previous point -> region -> next point) is
+        shortest, which matters when the time limit is tight.
+        """
+        prob = self.problem
+        plans: list[np.ndarray] = []
+        self._crossings = 0
+        for a in range(prob.n_agents):
+            visits = self._visits(a, state[a])
+            if visits is None:
+                return None
+            if improve:
+                self._improve(a, visits)
+            rows = self._timed(a, visits)
+            if rows is None:
+                return None
+            plans.append(rows)
+        return hold_until(plans, self.min_duration)
+
+    def _visits(self, a: int, seq: tuple[int, ...]) -> list[list] | None:
+        """Greedy visit points: [target, point, blocked set of the leg to it] per visit."""
+        prob = self.problem
+        pos = prob.starts[a].astype(float)
+        visited: set[str] = set()
+        out: list[list] = []
+        for ti in seq:
+            tgt = self.targets[ti]
+            inside = {n for n, b in self.region_boxes.items() if _inside(pos, b)}
+            blocked = frozenset(self.reading.blocked(visited) - {tgt.region} - inside)
+            deep = tgt.terminal and prob.n_agents > 1
+            _cost, path, _crossed = self.leg(pos, tgt.region, None, blocked, deep=deep)
+            if path is None:
+                return None
+            pos = path[-1]
+            out.append([tgt, pos, blocked])
+            visited.add(tgt.region)
+        if prob.goals is not None:
+            inside = {n for n, b in self.region_boxes.items() if _inside(pos, b)}
+            out.append(
+                [
+                    None,
+                    prob.goals[a].astype(float),
+                    frozenset(self.reading.blocked(visited) - inside),
+                ]
+            )
+        return out
+
+    def _improve(self, a: int, visits: list[list], sweeps: int = 2) -> None:
+        """Coordinate descent on the visit points (each between its neighbours)."""
+        start = self.problem.starts[a].astype(float)
+        for _ in range(sweeps):
+            for k, (tgt, point, blocked) in enumerate(visits):
+                if tgt is None or (tgt.terminal and self.problem.n_agents > 1):
+                    continue
+                prev = start if k == 0 else visits[k - 1][1]
+                nxt = visits[k + 1] if k + 1 < len(visits) else None
+                box = self.inner[tgt.region]
+                seg = prev + np.linspace(0, 1, 11)[:, None] * (
+                    (nxt[1] if nxt is not None else prev) - prev
+                )
+                xs, ys = np.linspace(box[0], box[1], 5), np.linspace(box[2], box[3], 5)
+                cands = np.vstack(
+                    [
+                        point[None, :],
+                        np.column_stack(
+                            [np.clip(seg[:, 0], box[0], box[1]), np.clip(seg[:, 1], box[2], box[3])]
+                        ),
+                        np.array([(x, y) for x in xs for y in ys]),
+                    ]
+                )
+                rm = self.roadmap(blocked)
+                cands = cands[rm.free(cands)]
+                if cands.shape[0] == 0:
+                    continue
+                cost, _ = rm.paths_to(prev, cands, best_only=True)
+                if nxt is not None:
+                    rm2 = self.roadmap(nxt[2])
+                    back, _ = rm2.paths_to(nxt[1], cands, best_only=True)
+                    cost = cost + back
+                i = int(np.argmin(cost))
+                if math.isfinite(cost[i]):
+                    visits[k][1] = cands[i]
+
+    def _timed(self, a: int, visits: list[list]) -> np.ndarray | None:
+        """Rows (x, y, t) through the visit points at the seed speed, with the stays."""
+        pos = self.problem.starts[a].astype(float)
+        t = 0.0
+        rows = [(pos[0], pos[1], 0.0)]
+        for tgt, point, blocked in visits:
+            _cost, path, crossed = self.leg(pos, None, point, blocked)
+            if path is None:
+                return None
+            self._crossings += crossed
+            t = _append_path(rows, path, t, self.speed)
+            pos = path[-1]
+            if tgt is None:
+                continue
+            stay = tgt.dwell if math.isfinite(tgt.dwell) else 0.0
+            until = max(t + stay * 1.02 + 1e-3 if stay > 0 else t, tgt.earliest + 1e-3)
+            if until > t:
+                rows.append((pos[0], pos[1], until))
+                t = until
+        return _dedupe(np.array(rows, dtype=float))
+
+    def evaluate(self, state: State, source: str) -> Candidate | None:
+        plans = self.build(state)
+        if plans is None:
+            return None
+        cand = self.score(plans, state, source)
+        cand.crossings = self._crossings
+        if cand.late and state != tuple(() for _ in state):
+            better = self.build(state, improve=True)
+            if better is not None:
+                alt = self.score(better, state, source)
+                alt.crossings = self._crossings
+                if alt.key < cand.key:
+                    cand = alt
+        return cand
+
+    def score(self, plans: list[np.ndarray], state: State, source: str) -> Candidate:
+        self.evaluations += 1
+        prob = self.problem
+        duration = float(max(p[-1, 2] for p in plans))
+        if duration > prob.horizon:
+            # the seed speed leaves a reserve: use it before calling the plan late
+            squeeze = prob.horizon / duration
+            if self.speed / squeeze <= 0.995 * prob.vmax:
+                plans = [np.column_stack([p[:, :2], p[:, 2] * squeeze]) for p in plans]
+        traj = common_grid(plans, self.problem.vmax, self.min_margin)
+        vals = [
+            float(np.clip(v, -10 * prob.scale, 10 * prob.scale))
+            for v in conjunct_values(prob.formula, self.reading.conjuncts, traj, self._regions)
+        ]
+        rho = min(vals) if vals else math.inf
+        duration = float(max(p[-1, 2] for p in plans))
+        violation = sum(min(v, 0.0) for v in vals)
+        over = duration - self.problem.horizon
+        if over > 0:
+            violation -= over * self.problem.vmax
+            rho = min(rho, -over * self.problem.vmax)
+        return Candidate(state, plans, rho, violation, duration, source, late=over > 0)
+
+
+def conjunct_values(
+    formula: Formula, parts: list[Formula], traj: list[np.ndarray], regions: dict
+) -> list[float]:
+    """Exact robustness of each conjunct at t = 0, sharing one evaluation of common parts.
+
+    Uses the evaluator of :mod:`planners.stl.robustness` directly (one signal
+    check, one memo for every conjunct); falls back to one public call per
+    conjunct if those internals change.
+    """
+    try:
+        R = importlib.import_module("planners.stl.robustness")  # the module, not the function
+        sig = R._signals(traj)
+        ev = R._Evaluator(sig, R._boxes(formula, regions), R._Ops(None))
+        return [float(ev.eval(c)[0]) for c in parts]
+    except (ImportError, AttributeError, TypeError):  # pragma: no cover - internals moved
+        global FALLBACKS
+        FALLBACKS += 1
+        return [float(robustness(c, traj, regions)) for c in parts]
+
+
+FALLBACKS = 0
+"""How often :func:`conjunct_values` had to use the slow public path (tests check 0)."""
+
+
+def common_grid(plans: list[np.ndarray], vmax: float, resolution: float) -> list[np.ndarray]:
+    """All agents resampled on one time grid: every waypoint time plus a uniform step.
+
+    The step lets no robot move more than ``resolution`` between samples.
+    """
+    end = max(float(p[-1, 2]) for p in plans)
+    step = max(resolution / max(vmax, 1e-9), end / 4000.0, 1e-6)
+    uniform = np.arange(0.0, end + 0.5 * step, step)
+    times = np.unique(np.concatenate([uniform, *(p[:, 2] for p in plans), [end]]))
+    times = times[times <= end + 1e-12]
+    keep = np.concatenate([[True], np.diff(times) > 1e-9])
+    times = times[keep]
+    return [np.column_stack([interpolate(p, times), times]) for p in plans]
+
+
+def _inside(p: np.ndarray, box: np.ndarray) -> bool:
+    return bool(box[0] < p[0] < box[1] and box[2] < p[1] < box[3])
+
+
+def _append_path(rows: list, path: np.ndarray, t: float, speed: float) -> float:
+    for a, b in itertools.pairwise(path):
+        d = float(np.linalg.norm(b - a))
+        if d <= 1e-12:
+            continue
+        t += d / speed
+        rows.append((float(b[0]), float(b[1]), t))
+    return t
+
+
+def _dedupe(rows: np.ndarray) -> np.ndarray:
+    keep = np.concatenate([[True], np.diff(rows[:, 2]) > 1e-9])
+    return rows[keep]
+
+
+def beam_search(
+    builder: SeedBuilder,
+    *,
+    width: int,
+    max_depth: int,
+    deadline: float,
+    max_solutions: int = 3,
+    branching: int = 8,
+) -> Iterator[Candidate]:
+    """Yield satisfying candidates (exact robustness > 0) best-first; the best failures last.
+
+    Each level appends one target to one agent's sequence (before a terminal
+    target, which must stay last) and keeps the ``width`` best states.
+    """
+    prob = builder.problem
+    n = prob.n_agents
+    targets = builder.targets
+    start: State = tuple(() for _ in range(n))
+    root = builder.evaluate(start, "search")
+    seen: set[State] = {start}
+    found = 0
+    best: Candidate | None = root
+    if root is not None and root.robustness > 0:
+        found += 1
+        yield root
+    frontier = [root] if root is not None else []
+    for _depth in range(max_depth):
+        if not frontier or time.perf_counter() > deadline or found >= max_solutions:
+            break
+        children: list[Candidate] = []
+        for cand in frontier:
+            fresh = [c for c in _expansions(cand.state, targets, n) if c not in seen]
+            if len(fresh) > branching:
+                # evaluate the children whose new leg is shortest first (greedy order)
+                fresh.sort(key=lambda c: builder.append_cost(cand, c))
+                fresh = fresh[:branching]
+            for child_state in fresh:
+                seen.add(child_state)
+                child = builder.evaluate(child_state, "search")
+                if child is None:
+                    continue
+                if best is None or child.key < best.key:
+                    best = child
+                if child.robustness > 0:
+                    found += 1
+                    yield child
+                    if found >= max_solutions:
+                        return
+                children.append(child)
+                if time.perf_counter() > deadline:
+                    break
+        children.sort(key=lambda c: c.key)
+        frontier = children[:width]
+    if found == 0 and best is not None:
+        yield best
+
+
+def _expansions(state: State, targets: list[Target], n: int) -> Iterator[State]:
+    counts: dict[int, int] = {}
+    for seq in state:
+        for ti in seq:
+            counts[ti] = counts.get(ti, 0) + 1
+    for ti, tgt in enumerate(targets):
+        if counts.get(ti, 0) >= (1 if tgt.terminal else 3):
+            continue
+        agents = range(n) if tgt.agent is None else [tgt.agent]
+        for a in agents:
+            seq = state[a]
+            if tgt.terminal:
+                if any(targets[x].terminal for x in seq):
+                    continue
+                new = (*seq, ti)
+            elif seq and targets[seq[-1]].terminal:
+                if seq[-1] == ti or (len(seq) > 1 and seq[-2] == ti):
+                    continue
+                new = (*seq[:-1], ti, seq[-1])
+            else:
+                if seq and seq[-1] == ti:
+                    continue
+                new = (*seq, ti)
+            yield tuple(new if i == a else s for i, s in enumerate(state))

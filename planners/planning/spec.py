@@ -1,0 +1,229 @@
+"""What a formula asks of the motion, as far as a discrete search needs to know.
+
+The NLP optimises the whole formula; the discrete search that seeds it only
+needs a coarse reading: which regions must be *visited* (atoms that appear
+with positive polarity), for how long (``G[c,d]`` under the visit), within
+which absolute window (a top-level ``F[a,b]``), which regions must be
+*avoided* (negative polarity), and which avoidance is lifted once another
+region was visited (``!enter(door) U enter(key)``). The reading may be
+incomplete or loose: every candidate plan is judged by exact robustness, so a
+wrong guess costs search time, never a wrong answer.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from planners.stl.formula import (
+    And,
+    EachAgent,
+    Enter,
+    Equiv,
+    Finally,
+    Formula,
+    Globally,
+    Implies,
+    Not,
+    NotEnter,
+    Or,
+    Until,
+)
+
+EACH = -1
+"""Agent marker: a bare predicate inside ``each_agent`` (bound to every agent in turn)."""
+
+
+@dataclass(frozen=True)
+class Target:
+    """A region some agent should visit: ``agent`` None = any agent."""
+
+    region: str
+    agent: int | None
+    dwell: float = 0.0  # seconds to stay once inside; inf = until the end
+    earliest: float = 0.0  # absolute time the visit must not end before
+    deadline: float = math.inf  # absolute time by which to arrive
+
+    @property
+    def terminal(self) -> bool:
+        return math.isinf(self.dwell)
+
+
+@dataclass
+class TaskReading:
+    """The coarse reading of a formula for ``n_agents`` agents."""
+
+    targets: list[Target]
+    avoid: set[str] = field(default_factory=set)  # regions with negative polarity
+    unlock: dict[str, set[str]] = field(default_factory=dict)  # region -> regions lifting it
+    conjuncts: list[Formula] = field(default_factory=list)  # top-level conjunction
+
+    def blocked(self, visited: set[str]) -> set[str]:
+        """Regions to keep out of, given the regions visited so far."""
+        out = set()
+        for r in self.avoid:
+            keys = self.unlock.get(r)
+            if keys is not None and keys & visited:
+                continue
+            out.add(r)
+        return out
+
+
+def conjuncts(formula: Formula) -> list[Formula]:
+    """The top-level conjunction, with ``each_agent`` distributed over ``&``."""
+    out: list[Formula] = []
+    stack = [formula]
+    while stack:
+        node = stack.pop()
+        if isinstance(node, And):
+            stack.append(node.right)
+            stack.append(node.left)
+        elif isinstance(node, EachAgent) and isinstance(node.arg, And):
+            stack.append(EachAgent(node.arg.right))
+            stack.append(EachAgent(node.arg.left))
+        else:
+            out.append(node)
+    return out
+
+
+def _interval_end(node: Finally | Globally) -> float:
+    return node.interval.end
+
+
+def read_task(formula: Formula, n_agents: int) -> TaskReading:
+    """Visit targets, avoided regions and unlock relations of a formula."""
+    raw: dict[tuple[str, int | None], Target] = {}
+    avoid: set[str] = set()
+    unlock: dict[str, set[str]] = {}
+
+    def add_target(region: str, agent: int | None, dwell: float, lo: float, hi: float) -> None:
+        agents: list[int | None] = list(range(n_agents)) if agent == EACH else [agent]
+        for a in agents:
+            key = (region, a)
+            old = raw.get(key)
+            if old is None:
+                raw[key] = Target(region, a, dwell, lo, hi)
+            else:
+                raw[key] = Target(
+                    region,
+                    a,
+                    max(old.dwell, dwell),
+                    max(old.earliest, lo),
+                    min(old.deadline, hi),
+                )
+
+    # walk: (node, polarity, bound agent marker, top-level window or None, temporal stack)
+    # window: absolute (lo, hi) of a top-level F chain; under anything else it is None.
+    stack: list[tuple[Formula, int, int | None, tuple[float, float] | None, tuple]] = [
+        (formula, 1, None, (0.0, 0.0), ())
+    ]
+    while stack:
+        node, pol, bound, window, temporal = stack.pop()
+        if isinstance(node, (Enter, NotEnter)):
+            agent = node.agent if node.agent is not None else bound
+            positive = (pol > 0) == isinstance(node, Enter)
+            if not positive:
+                avoid.add(node.region)
+                continue
+            dwell = 0.0
+            lo, hi = window if window is not None else (0.0, math.inf)
+            if temporal and isinstance(temporal[-1], Globally) and pol > 0:
+                g = temporal[-1]
+                dwell = g.interval.end - g.interval.start
+                lo, hi = lo + g.interval.start, hi + g.interval.start
+                # the visit must last until the end of the G window
+                lo = lo + (0.0 if math.isinf(dwell) else dwell)
+            add_target(node.region, agent, dwell, 0.0 if math.isinf(dwell) else lo, hi)
+            continue
+        if isinstance(node, Not):
+            stack.append((node.arg, -pol, bound, None, temporal))
+        elif isinstance(node, And | Or):
+            keep = window if (isinstance(node, And) and pol > 0) else None
+            stack.append((node.right, pol, bound, keep, temporal))
+            stack.append((node.left, pol, bound, keep, temporal))
+        elif isinstance(node, Implies):
+            stack.append((node.right, pol, bound, None, temporal))
+            stack.append((node.left, -pol, bound, None, temporal))
+        elif isinstance(node, Equiv):
+            for side in (node.left, node.right):
+                stack.append((side, pol, bound, None, temporal))
+                stack.append((side, -pol, bound, None, temporal))
+        elif isinstance(node, EachAgent):
+            stack.append((node.arg, pol, EACH if bound is None else bound, window, temporal))
+        elif isinstance(node, Finally | Globally):
+            inner = None
+            if isinstance(node, Finally) and pol > 0 and window is not None and not temporal:
+                a, b = node.interval.start, node.interval.end
+                inner = (window[0] + a, window[1] + b)
+            elif isinstance(node, Globally) and pol > 0 and window is not None:
+                inner = window
+            # under negation F and G swap roles; record the effective operator
+            if pol > 0:
+                eff: Formula = node
+            elif isinstance(node, Finally):
+                eff = Globally(node.arg, node.interval)
+            else:
+                eff = Finally(node.arg, node.interval)
+            stack.append((node.arg, pol, bound, inner, (*temporal, eff)))
+        elif isinstance(node, Until):
+            if pol > 0:
+                lefts = {
+                    n.region
+                    for n in _atoms(node.left, -1)  # regions the left side keeps out of
+                }
+                rights = {n.region for n in _atoms(node.right, 1)}
+                for r in lefts:
+                    unlock.setdefault(r, set()).update(rights)
+            stack.append((node.right, pol, bound, None, (*temporal, Finally(node.right))))
+            stack.append((node.left, pol, bound, None, temporal))
+        else:
+            for c in node.children():
+                stack.append((c, pol, bound, None, temporal))
+    targets = sorted(raw.values(), key=lambda t: (t.region, -1 if t.agent is None else t.agent))
+    reading = TaskReading(targets=targets, avoid=avoid, unlock=unlock)
+    reading.conjuncts = conjuncts(formula)
+    return reading
+
+
+def _atoms(formula: Formula, want: int) -> list[Enter | NotEnter]:
+    """Atoms that, read as region membership, have polarity ``want`` (+1 visit, -1 avoid)."""
+    out: list[Enter | NotEnter] = []
+    stack: list[tuple[Formula, int]] = [(formula, 1)]
+    while stack:
+        node, pol = stack.pop()
+        if isinstance(node, (Enter, NotEnter)):
+            p = pol if isinstance(node, Enter) else -pol
+            if p == want:
+                out.append(node)
+        elif isinstance(node, Not):
+            stack.append((node.arg, -pol))
+        elif isinstance(node, Implies):
+            stack.append((node.left, -pol))
+            stack.append((node.right, pol))
+        elif isinstance(node, Equiv):
+            for side in (node.left, node.right):
+                stack.append((side, pol))
+                stack.append((side, -pol))
+        else:
+            for c in node.children():
+                stack.append((c, pol))
+    return out
+
+
+def formula_span(formula: Formula) -> float:
+    """How long a trajectory must be for every bounded window of the formula to fit.
+
+    ``F[a,b] phi`` needs ``b + span(phi)``; windows running to the end (``F``, ``G``
+    without a bound) need nothing of their own. A plan shorter than this would make
+    a window such as ``G[2,4]`` empty, and so vacuously true: the planner holds the
+    robots still until this time instead (capped at the horizon).
+    """
+    memo: dict[int, float] = {}
+    order = list(formula.walk())
+    for node in reversed(order):
+        kids = node.children()
+        inner = max((memo[id(c)] for c in kids), default=0.0)
+        interval = getattr(node, "interval", None)
+        own = 0.0 if interval is None or math.isinf(interval.end) else interval.end
+        memo[id(node)] = own + inner
+    return memo[id(formula)]
