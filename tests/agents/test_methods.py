@@ -1,0 +1,249 @@
+"""Every method, driven by scripted LLM answers, on real environments."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agents import METHODS, make_agent
+from agents.episode import make_env, run_episode
+from agents.llm import ScriptedClient
+from planners.stl import parse
+
+# HouseWorld's default task: MasterBedroom, then RestRoom, then the goal point.
+HOUSE_STL = "['finally', 'and', 'enter(MasterBedroom)', 'finally', 'enter(RestRoom)']"
+WRONG_STL = "['finally', 'enter(RestRoom)']"  # forgets the bedroom
+
+
+def episode(method: str, answers, scenario: str = "HouseWorld1", seed: int = 3, **options):
+    llm = ScriptedClient(answers)
+    agent = make_agent(method, llm=llm, planner_timeout=20, **options)
+    outcome = run_episode(agent, make_env(scenario, agent), seed=seed)
+    return outcome, llm, agent
+
+
+def test_registry_and_errors():
+    assert list(METHODS) == [
+        "end2end",
+        "task_naive",
+        "saycan",
+        "task_feedback",
+        "translate",
+        "translate_syntax",
+        "autotamp",
+        "nl2tl",
+        "oracle",
+    ]
+    with pytest.raises(ValueError, match="unknown method 'gpt'"):
+        make_agent("gpt")
+    with pytest.raises(ValueError, match="needs an LLM"):
+        make_agent("autotamp")
+    with pytest.raises(ValueError, match="malformed LLM spec"):
+        make_agent("autotamp", llm="claude")
+
+
+@pytest.mark.parametrize(
+    "scenario", ["HouseWorld1", "HouseWorld2", "ChipsChallenge", "Overcooked", "Rover", "Wall"]
+)
+def test_oracle_succeeds_on_every_scenario(scenario):
+    outcome = run_episode(make_agent("oracle", planner_timeout=30), scenario, seed=0)
+    assert outcome["success"], outcome["violations"]
+    assert outcome["llm_calls"] == 0 and outcome["final_stl"]
+
+
+def test_translate_good_answer():
+    outcome, llm, _ = episode("translate", [f"Sure.\nSTL: {HOUSE_STL}"])
+    assert outcome["success"] and len(llm.calls) == 1
+    assert parse(outcome["final_stl"]) == parse("F (enter(MasterBedroom) & F enter(RestRoom))")
+    assert "Instruction:" in llm.calls[0]["messages"][0]["content"]
+    assert (
+        "enter(MasterBedroom)" not in llm.calls[0]["messages"][0]["content"].split("Your task")[-1]
+    )  # the reference formula never reaches the prompt
+
+
+def test_translate_without_corrections_fails_on_a_syntax_error():
+    outcome, llm, agent = episode("translate", ["STL: ['and', 'finally', 'enter(Kitchen)']"])
+    assert not outcome["success"] and len(llm.calls) == 1
+    assert any(e["kind"] == "no_plan" for e in agent.trace)
+
+
+def test_syntax_loop_fixes_an_error_in_two_calls():
+    bad = "STL: ['and', 'finally', 'enter(MasterBedroom)']"
+    outcome, llm, agent = episode("translate_syntax", [bad, f"STL: {HOUSE_STL}"])
+    assert outcome["success"] and len(llm.calls) == 2
+    fix_prompt = llm.calls[1]["messages"][-1]["content"]
+    assert "'and' at token 1 needs 2 operands but has 1" in fix_prompt
+    assert [e["kind"] for e in agent.trace].count("check") == 1
+
+
+def test_syntax_loop_gives_up_after_five_corrections():
+    bad = "STL: ['finally']"
+    outcome, llm, _ = episode("translate_syntax", [bad] * 6)
+    assert not outcome["success"] and len(llm.calls) == 6
+
+
+def test_autotamp_semantic_round_that_keeps_the_formula_stops():
+    outcome, llm, agent = episode(
+        "autotamp", [f"STL: {HOUSE_STL}", f"Verdict: correct\nSTL: {HOUSE_STL}"]
+    )
+    assert outcome["success"] and len(llm.calls) == 2
+    semantic_prompt = llm.calls[1]["messages"][-1]["content"]
+    assert "in(green MasterBedroom)" in semantic_prompt  # the planned state sequence
+    assert [e["outcome"] for e in agent.trace if e["kind"] == "semantic"] == ["unchanged"]
+
+
+def test_autotamp_semantic_round_that_changes_the_formula_replans():
+    answers = [
+        f"STL: {WRONG_STL}",
+        f"Verdict: incorrect\nSTL: {HOUSE_STL}",
+        f"Verdict: correct\nSTL: {HOUSE_STL}",
+    ]
+    outcome, llm, agent = episode("autotamp", answers)
+    assert outcome["success"] and len(llm.calls) == 3
+    assert [e["outcome"] for e in agent.trace if e["kind"] == "semantic"] == [
+        "changed",
+        "unchanged",
+    ]
+    assert sum(e["kind"] == "planner" for e in agent.trace) == 2
+
+
+def test_nl2tl_lifts_translates_and_substitutes():
+    lift = (
+        "prop_1: enter(MasterBedroom)\nprop_2: enter(RestRoom)\n"
+        "LIFTED: Go to prop_1 first, then to prop_2."
+    )
+    translated = "STL: ['finally', 'and', 'prop_1', 'finally', 'prop_2']"
+    outcome, llm, _ = episode("nl2tl", [lift, translated, f"STL: {HOUSE_STL}"])
+    assert outcome["success"] and len(llm.calls) == 3
+    stage_two = llm.calls[1]["messages"]
+    assert len(stage_two) == 1  # a fresh conversation that sees only the lifted sentence
+    assert "Go to prop_1 first" in stage_two[0]["content"]
+    assert "MasterBedroom" not in stage_two[0]["content"]
+
+
+def waypoint_answer(plan: dict[str, np.ndarray]) -> str:
+    lines = []
+    for name, rows in plan.items():
+        if len(plan) > 1:
+            lines.append(f"{name}:")
+        lines += [f"{x:.4f}, {y:.4f}, {t:.4f}" for x, y, t in rows]
+    return "Waypoints:\n" + "\n".join(lines)
+
+
+def oracle_plan(scenario: str, seed: int) -> dict[str, np.ndarray]:
+    agent = make_agent("oracle", planner_timeout=20)
+    env = make_env(scenario, agent)
+    from agents.context import context_from_env
+
+    obs, _ = env.reset(seed=seed)
+    agent.reset(context_from_env(env, with_reference=True))
+    return agent.act(obs)
+
+
+def test_end2end_good_waypoints_succeed():
+    good = waypoint_answer(oracle_plan("HouseWorld1", 3))
+    outcome, llm, _ = episode("end2end", [good])
+    assert outcome["success"] and len(llm.calls) == 1 and outcome["attempts"] == 1
+
+
+def test_end2end_reprompts_with_the_environments_feedback():
+    good = oracle_plan("HouseWorld1", 3)
+    start = good["agent_0"][0]
+    into_wall = f"{start[0]}, {start[1]}, 0\n{start[0]}, -1.49, 1.0\n"
+    outcome, llm, _ = episode("end2end", [into_wall, waypoint_answer(good)])
+    assert outcome["success"] and outcome["attempts"] == 2 and len(llm.calls) == 2
+    assert "collided with wall" in llm.calls[1]["messages"][-1]["content"]
+
+
+def test_end2end_multi_agent_blocks():
+    good = waypoint_answer(oracle_plan("Wall", 0))
+    outcome, _, _ = episode("end2end", [good], scenario="Wall", seed=0)
+    assert outcome["success"]
+
+
+def test_end2end_unreadable_answers_are_reprompted_then_fail():
+    outcome, llm, agent = episode("end2end", ["I cannot do that."] * 6)
+    assert not outcome["success"] and len(llm.calls) == 6
+    assert any(e["kind"] == "no_plan" for e in agent.trace)
+
+
+def test_task_naive_plans_each_subtask():
+    outcome, llm, agent = episode("task_naive", ["PLAN: MasterBedroom, RestRoom"])
+    assert outcome["success"] and len(llm.calls) == 1
+    assert sum(e["kind"] == "planner" for e in agent.trace) == 2
+
+
+def test_task_naive_multi_agent_plans_per_robot():
+    answer = "\n".join(f"PLAN agent_{i}: goal{i + 1}" for i in range(4))
+    outcome, _, agent = episode("task_naive", [answer], scenario="Wall", seed=0)
+    assert sum(e["kind"] == "planner" for e in agent.trace) == 4
+    assert isinstance(outcome["success"], bool)  # uncoordinated robots may collide
+
+
+def test_task_feedback_reprompts_on_unknown_and_infeasible_subtasks():
+    answers = ["PLAN: Attic", "PLAN: MasterBedroom, RestRoom"]
+    outcome, llm, _ = episode("task_feedback", answers)
+    assert outcome["success"] and len(llm.calls) == 2
+    assert "unknown region(s) Attic" in llm.calls[1]["messages"][-1]["content"]
+
+
+def test_task_feedback_reports_subtasks_past_the_time_limit():
+    # HouseWorld2 has a hard time limit: shuttling between far rooms cannot fit in it.
+    shuttle = "PLAN: " + ", ".join(["Kitchen", "MasterBedroom"] * 15)
+    answers = [shuttle, "PLAN: MasterBedroom, RestRoom"]
+    outcome, llm, _ = episode("task_feedback", answers, scenario="HouseWorld2")
+    assert outcome["success"] and len(llm.calls) == 2
+    feedback = llm.calls[1]["messages"][-1]["content"]
+    assert "enter(Kitchen)" in feedback and "no feasible path in the" in feedback
+
+
+def saycan_answers(regions: list[str], sequence: list[str]) -> list[str]:
+    candidates = [*regions, "done"]
+    out = []
+    for choice in [*sequence, "done"]:
+        out.append(
+            "Reasoning: next.\n"
+            + "\n".join(
+                f"{k}: {0.9 if c == choice else 0.1 / len(candidates):.3f}"
+                for k, c in enumerate(candidates, start=1)
+            )
+        )
+    return out
+
+
+def test_saycan_steps_through_rated_candidates():
+    from autotamp_envs import get_scenario
+
+    regions = [r.name for r in get_scenario("HouseWorld1").instances[0].regions]
+    outcome, llm, agent = episode("saycan", saycan_answers(regions, ["MasterBedroom", "RestRoom"]))
+    assert outcome["success"] and len(llm.calls) == 3
+    assert "1. enter(" in llm.calls[0]["messages"][-1]["content"]
+    assert sum(e["kind"] == "saycan" for e in agent.trace) == 3
+
+
+@pytest.mark.parametrize("method", ["saycan", "task_feedback"])
+def test_single_agent_methods_refuse_multi_agent_scenarios(method):
+    agent = make_agent(method, llm=ScriptedClient([]))
+    with pytest.raises(ValueError, match="single-agent only"):
+        run_episode(agent, make_env("Wall", agent), seed=0)
+
+
+@pytest.mark.parametrize(
+    "method",
+    [
+        "translate",
+        "translate_syntax",
+        "autotamp",
+        "nl2tl",
+        "task_naive",
+        "task_feedback",
+        "end2end",
+    ],
+)
+@pytest.mark.parametrize(
+    "answer", ["", "Sorry, I can't help.", "STL: ['and', 'finally'", "PLAN: , ,", "1, 2, banana"]
+)
+def test_malformed_answers_never_crash(method, answer):
+    outcome, _, _ = episode(method, lambda request: answer)
+    assert not outcome["success"]
+    assert outcome["llm_calls"] >= 1
