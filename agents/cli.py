@@ -61,11 +61,49 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--form", choices=("auto", "infix", "preorder"), default="auto")
     check.set_defaults(run=_stl_check)
 
+    from agents.eval.command import add_eval_arguments
+
+    evaluate = commands.add_parser(
+        "eval",
+        help="run methods on dataset cases and print the paper's tables",
+        description="Runs every (method, case) pair, in parallel, resumably: rerun the same "
+        "command to continue. Without --llm only the oracle (no LLM) can run.",
+    )
+    add_eval_arguments(evaluate)
+    evaluate.set_defaults(run=_eval)
+
+    report = commands.add_parser("report", help="the tables and pictures of a results directory")
+    report.add_argument("directory", help="the --out directory of an eval run")
+    report.add_argument("--no-pictures", action="store_true")
+    report.set_defaults(run=_report)
+
+    dataset = commands.add_parser("dataset", help="the benchmark's test cases")
+    dataset.add_argument("args", nargs=argparse.REMAINDER, help="--case ID to show one case")
+    dataset.set_defaults(run=_dataset)
+
     bench = commands.add_parser("bench", help="benchmarks that print measured figures")
     bench.add_argument("benchmark", choices=sorted(BENCHMARKS), help="which benchmark")
     bench.add_argument("args", nargs=argparse.REMAINDER, help="its own options (see --help)")
     bench.set_defaults(run=_bench)
     return parser
+
+
+def _eval(args: argparse.Namespace) -> int:
+    from agents.eval.command import run_eval
+
+    return run_eval(args)
+
+
+def _report(args: argparse.Namespace) -> int:
+    from agents.eval.command import run_report
+
+    return run_report(args)
+
+
+def _dataset(args: argparse.Namespace) -> int:
+    from autotamp_envs import dataset
+
+    return int(dataset.main(args.args) or 0)
 
 
 def _usage(parser: argparse.ArgumentParser) -> int:

@@ -1,0 +1,84 @@
+"""One (method, case) pair, run inside a worker: the job function of the evaluation.
+
+The job is plain data (so it crosses process and Ray boundaries); the row it
+returns is what ``results.jsonl`` gets, and the episode's trajectories and full
+trace (every prompt and answer) go to a JSON file beside it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+from pathlib import Path
+from typing import Any
+
+ROW_FIELDS = (
+    "case_id",
+    "success",
+    "robustness",
+    "violations",
+    "task_failures",
+    "attempts",
+    "llm_calls",
+    "input_tokens",
+    "output_tokens",
+    "cost_usd",
+    "planner_calls",
+    "planner_time_s",
+    "llm_time_s",
+    "total_time_s",
+    "final_stl",
+)
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9._-]+", "_", text)
+
+
+def run_pair(job: dict[str, Any]) -> dict[str, Any]:
+    """Runs ``job["method"]`` on case ``job["case"]`` of ``job["scenario"]``; returns the row."""
+    from agents import make_agent
+    from agents.episode import make_env, run_episode
+    from agents.llm import make_client
+
+    llm = None
+    if job.get("llm"):
+        llm = make_client(job["llm"], cache_dir=job.get("cache"))
+    agent = make_agent(
+        job["method"],
+        llm=llm,
+        planner_timeout=float(job.get("planner_timeout", 30.0)),
+        seed=int(job.get("seed", 0)),
+    )
+    env = make_env(job["scenario"], agent)
+    outcome = run_episode(agent, env, case=int(job["case"]), seed=int(job.get("seed", 0)))
+    outcome["case_id"] = job.get("case_id")
+    row = {k: outcome.get(k) for k in ROW_FIELDS}
+    out = job.get("out")
+    if out:
+        path = (
+            Path(out)
+            / "episodes"
+            / job["scenario"]
+            / _slug(f"{job['method']}-{job.get('model') or 'none'}")
+            / f"{int(job['case']):04d}.json"
+        )
+        path.parent.mkdir(parents=True, exist_ok=True)
+        episode = {
+            "job": {k: v for k, v in job.items() if k not in ("out", "cache")},
+            "row": row,
+            "trajectories": outcome["trajectories"],
+            "trace": agent.trace,
+        }
+        tmp = path.with_suffix(".tmp")
+        tmp.write_text(json.dumps(episode, default=_plain))
+        os.replace(tmp, path)
+        row["episode"] = str(path.relative_to(out))
+    return row
+
+
+def _plain(value: Any) -> Any:
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    return str(value)
