@@ -13,7 +13,6 @@ cases where greedy is wrong (a key that must come before a nearer door).
 
 from __future__ import annotations
 
-import importlib
 import itertools
 import math
 import time
@@ -28,7 +27,7 @@ from planners.planning.roadmap import Roadmap, shrink_box
 from planners.planning.spec import Target, TaskReading
 from planners.planning.verify import hold_until, required_duration
 from planners.stl.formula import Formula
-from planners.stl.robustness import robustness
+from planners.stl.robustness import robustness_of_parts
 
 State = tuple[tuple[int, ...], ...]
 
@@ -366,25 +365,8 @@ class SeedBuilder:
 def conjunct_values(
     formula: Formula, parts: list[Formula], traj: list[np.ndarray], regions: dict
 ) -> list[float]:
-    """Exact robustness of each conjunct at t = 0, sharing one evaluation of common parts.
-
-    Uses the evaluator of :mod:`planners.stl.robustness` directly (one signal
-    check, one memo for every conjunct); falls back to one public call per
-    conjunct if those internals change.
-    """
-    try:
-        R = importlib.import_module("planners.stl.robustness")  # the module, not the function
-        sig = R._signals(traj)
-        ev = R._Evaluator(sig, R._boxes(formula, regions), R._Ops(None))
-        return [float(ev.eval(c)[0]) for c in parts]
-    except (ImportError, AttributeError, TypeError):  # pragma: no cover - internals moved
-        global FALLBACKS
-        FALLBACKS += 1
-        return [float(robustness(c, traj, regions)) for c in parts]
-
-
-FALLBACKS = 0
-"""How often :func:`conjunct_values` had to use the slow public path (tests check 0)."""
+    """Exact robustness of each conjunct at t = 0, sharing one evaluation of common parts."""
+    return robustness_of_parts(formula, parts, traj, regions)
 
 
 def common_grid(plans: list[np.ndarray], vmax: float, resolution: float) -> list[np.ndarray]:

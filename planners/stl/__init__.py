@@ -15,6 +15,7 @@ from planners.stl.robustness import (
     DEFAULT_SHARPNESS,
     UnknownRegionError,
     robustness,
+    robustness_of_parts,
     robustness_signal,
     smooth_error_bound,
     smooth_robustness,
@@ -29,6 +30,7 @@ __all__ = [
     "UnknownRegionError",
     "casadi_robustness",  # noqa: F405 (provided lazily by __getattr__)
     "robustness",
+    "robustness_of_parts",
     "robustness_signal",
     "smooth_error_bound",
     "smooth_robustness",

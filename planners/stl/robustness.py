@@ -492,6 +492,32 @@ def robustness(
     return float(values[index])
 
 
+def robustness_of_parts(
+    formula: Formula | str,
+    parts: Sequence[Formula],
+    trajectories: TrajectoryLike,
+    regions: RegionMap,
+    t: float = 0.0,
+) -> list[float]:
+    """Exact robustness at ``t`` of several subformulas of ``formula``, in one evaluation.
+
+    The trajectories and regions are checked once and every shared subtree is
+    evaluated once: what a planner scoring each conjunct of a task needs.
+    """
+    formula = _as_formula(formula)
+    sig = _signals(trajectories)
+    index = _sample_index(sig.times, t)
+    _check_formula(formula, sig.n_agents)
+    for part in parts:
+        _check_formula(part, sig.n_agents)
+    boxes = _boxes(formula, regions)
+    for part in parts:
+        boxes.update(_boxes(part, regions))
+    evaluator = _Evaluator(sig, boxes, _Ops(None))
+    with _recursion_room(formula):
+        return [float(evaluator.eval(part)[index]) for part in parts]
+
+
 def smooth_robustness_signal(
     formula: Formula | str,
     trajectories: TrajectoryLike,
