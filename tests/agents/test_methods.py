@@ -8,7 +8,7 @@ import pytest
 from agents import METHODS, make_agent
 from agents.episode import make_env, run_episode
 from agents.llm import ScriptedClient
-from planners.stl import parse
+from planners.stl import parse, to_preorder
 
 # HouseWorld's default task: MasterBedroom, then RestRoom, then the goal point.
 HOUSE_STL = "['finally', 'and', 'enter(MasterBedroom)', 'finally', 'enter(RestRoom)']"
@@ -247,3 +247,59 @@ def test_malformed_answers_never_crash(method, answer):
     outcome, _, _ = episode(method, lambda request: answer)
     assert not outcome["success"]
     assert outcome["llm_calls"] >= 1
+
+
+SCENARIOS = ["HouseWorld1", "HouseWorld2", "ChipsChallenge", "Overcooked", "Rover", "Wall"]
+
+
+def good_answer(method: str, scenario: str, seed: int) -> list[str]:
+    """A correct answer in the method's format, built from the reference (test-side only)."""
+    import autotamp_envs
+
+    env = autotamp_envs.parallel_env(scenario, instance=None)  # as make_env: drawn per reset
+    env.reset(seed=seed)
+    stl = f"STL: {to_preorder(parse(env.task.formula))}"
+    if method in ("translate", "translate_syntax"):
+        return [stl]
+    if method == "autotamp":
+        return [stl, f"Verdict: correct\n{stl}"]
+    if method == "nl2tl":
+        names = sorted(parse(env.task.formula).regions())
+        lift = "\n".join(f"prop_{i}: enter({n})" for i, n in enumerate(names, 1))
+        return [f"{lift}\nLIFTED: the task", stl, f"Verdict: correct\n{stl}"]
+    if method == "end2end":
+        return [waypoint_answer(oracle_plan(scenario, seed))]
+    region = next(iter(env.instance.regions)).name
+    if method == "saycan":  # the first region, then done (whatever is feasible)
+        n = len(env.instance.regions) + 1
+        calls = []
+
+        def rate(request):
+            calls.append(request)
+            pick = 1 if len(calls) == 1 else n
+            return "\n".join(f"{k}: {1.0 if k == pick else 0.0}" for k in range(1, n + 1))
+
+        return rate
+    if env.scenario.n_agents == 1:
+        return [f"PLAN: {region}"] * 6
+    return ["\n".join(f"PLAN {a}: {region}" for a in env.possible_agents)]
+
+
+SUPPORTED = [
+    (m, s)
+    for m in METHODS
+    for s in SCENARIOS
+    if METHODS[m].multi_agent or s in ("HouseWorld1", "HouseWorld2", "ChipsChallenge")
+]
+
+
+@pytest.mark.parametrize("method, scenario", SUPPORTED)
+def test_every_method_runs_on_every_scenario_it_supports(method, scenario):
+    if method == "oracle":
+        outcome = run_episode(make_agent("oracle", planner_timeout=30), scenario, seed=0)
+    else:
+        outcome, llm, _ = episode(method, good_answer(method, scenario, 0), scenario, seed=0)
+        assert len(llm.calls) >= 1
+    assert isinstance(outcome["success"], bool) and outcome["attempts"] >= 1
+    if method in ("translate", "translate_syntax", "autotamp", "nl2tl", "end2end", "oracle"):
+        assert outcome["success"], outcome["violations"]  # the answer was the right one
