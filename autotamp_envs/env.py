@@ -236,13 +236,7 @@ class AutoTAMPParallelEnv(ParallelEnv):
             )
         from autotamp_envs import dataset
 
-        cases = dataset.load(self.scenario.name)
-        try:
-            item = cases[int(case)]
-        except (IndexError, TypeError, ValueError):
-            raise ValueError(
-                f"{self.scenario.name} has dataset cases 0..{len(cases) - 1}, got {case!r}"
-            ) from None
+        item = dataset.case_for(self.scenario.name, case)  # an index or a case id
         task = item if isinstance(item, Task) else getattr(item, "task", None)
         if not isinstance(task, Task):
             raise TypeError(f"dataset case {case!r} is not (and has no .task that is) a Task")
