@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import re
 
 import numpy as np
@@ -131,12 +130,8 @@ def test_observe_text_matches_the_observation() -> None:
     assert env.observe_text() == obs["agent_0"]["text"]
 
 
-@pytest.mark.skipif(
-    importlib.util.find_spec("autotamp_envs.dataset") is not None,
-    reason="the dataset exists: its own tests cover reset(options={'case': i})",
-)
-def test_case_without_dataset_is_a_clear_error() -> None:
+def test_bad_case_is_a_clear_error() -> None:
     env = autotamp_envs.parallel_env("HouseWorld1")
-    with pytest.raises(RuntimeError, match=r"autotamp_envs\.dataset.*reset without a case"):
-        env.reset(seed=0, options={"case": 3})
+    with pytest.raises((ValueError, KeyError), match="HouseWorld1"):
+        env.reset(seed=0, options={"case": 10_000})
     env.reset(seed=0, options={"unrelated": 1})  # other options are ignored
