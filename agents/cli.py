@@ -122,6 +122,11 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["dataset"]:  # its own options, e.g. --case ID, go straight through
+        from autotamp_envs import dataset
+
+        return int(dataset.main(argv[1:]) or 0)
     parser = build_parser()
     args = parser.parse_args(argv)
     if not hasattr(args, "run"):

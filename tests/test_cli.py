@@ -47,3 +47,10 @@ def test_stl_check_reports_every_problem(capsys):
 @pytest.mark.parametrize("args", [[], ["stl"], ["bench"], ["stl", "check"], ["nope"]])
 def test_usage_errors_exit_nonzero(args):
     assert run(*args).returncode == 2
+
+
+def test_dataset_command_shows_counts_and_one_case(capsys):
+    assert main(["dataset"]) == 0
+    assert "1400" in capsys.readouterr().out
+    assert main(["dataset", "--case", "Wall/i1/t01/p01/s1"]) == 0
+    assert "reference STL: F (enter(goal1, 0)" in capsys.readouterr().out
