@@ -18,7 +18,7 @@ import numpy as np
 
 from agents.context import TaskContext
 from agents.llm import Completion, LLMClient
-from planners.planner import PlanningProblem, PlanResult, STLPlanner
+from planners import PlanningProblem, PlanResult, STLPlanner
 from planners.stl import Formula, state_sequence, to_infix
 
 

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from planners.planner import PlanningProblem
+from planners import PlanningProblem
 from planners.stl import Formula
 
 

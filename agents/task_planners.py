@@ -23,7 +23,7 @@ import numpy as np
 
 from agents.base import Agent, Chat, fill
 from agents.parsing import ResponseParseError, extract_plan, extract_ratings
-from planners.planner import PlanResult
+from planners import PlanResult
 from planners.stl import Enter, Finally
 
 MAX_REPROMPTS = 5

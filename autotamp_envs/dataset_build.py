@@ -376,7 +376,7 @@ def _duration(plans: list[np.ndarray]) -> float:
 
 
 def _problem(sc: Scenario, case: dict[str, Any], formula: str, vmax: float, horizon: float) -> Any:
-    from planners.planner import PlanningProblem
+    from planners import PlanningProblem
 
     inst = sc.instances[case["instance"]]
     return PlanningProblem(
@@ -405,7 +405,7 @@ def reference_plans(
     clearances). Items: ``(duration, label, robustness, plans)``.
     """
     from autotamp_envs import get_scenario
-    from planners.planner import STLPlanner, verify
+    from planners import STLPlanner, verify
 
     sc = get_scenario(GROUP_SCENARIO[group][0])
     inst = sc.instances[case["instance"]]
@@ -669,7 +669,7 @@ def solve_case(scenario: str, case_id: str, *, timeout: float = 30.0) -> dict[st
     global _PLANNER
     from autotamp_envs import dataset, get_scenario
     from autotamp_envs.env import AutoTAMPParallelEnv
-    from planners.planner import STLPlanner
+    from planners import STLPlanner
 
     case = dataset.case_for(scenario, case_id)
     shape = (scenario, case.instance, case.task_number)

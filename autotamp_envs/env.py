@@ -539,7 +539,7 @@ class AutoTAMPParallelEnv(ParallelEnv):
     # --- helpers for methods ----------------------------------------------------
 
     def planning_problem(self, formula: Any) -> Any:
-        """A ``planners.planner.PlanningProblem`` for ``formula`` in the current episode."""
+        """A ``planners.PlanningProblem`` for ``formula`` in the current episode."""
         if self.task is None:
             raise RuntimeError("call reset() first")
         return self.scenario.planning_problem(formula, self.task)
@@ -638,5 +638,5 @@ class AutoTAMPEnv(gym.Env):
         self.core.close()
 
     def planning_problem(self, formula: Any) -> Any:
-        """A ``planners.planner.PlanningProblem`` for ``formula`` in the current episode."""
+        """A ``planners.PlanningProblem`` for ``formula`` in the current episode."""
         return self.core.planning_problem(formula)

@@ -268,12 +268,12 @@ class Scenario:
         return float(task.time_limit) if task.time_limit is not None else self.horizon
 
     def planning_problem(self, formula: Any, task: Task) -> Any:
-        """A :class:`planners.planner.PlanningProblem` for ``formula`` on this task's geometry.
+        """A :class:`planners.PlanningProblem` for ``formula`` on this task's geometry.
 
         ``formula`` is what the method produced (a Formula or infix text), never
         taken from the task: the reference STL is the checker's, not the planner's.
         """
-        from planners.planner import PlanningProblem  # lazy: heavier than the envs need
+        from planners import PlanningProblem  # lazy: heavier than the envs need
 
         inst = self.instances[task.instance]
         goals = None  # end points go to the planner only where every robot has one

@@ -84,7 +84,7 @@ def test_default_task_draws_are_clear_and_rounded() -> None:
 
 
 @pytest.mark.skipif(
-    importlib.util.find_spec("planners.planner") is None,
+    importlib.util.find_spec("planners.planning") is None,
     reason="the planner's PlanningProblem is not available yet",
 )
 @pytest.mark.parametrize("name", ALL)
