@@ -40,6 +40,21 @@ class Trace(list):
         self.append(event)
         return event
 
+    def llm(self, stage: str, prompt: str, reply: Completion) -> dict[str, Any]:
+        """One paid exchange with the LLM (a completion or a scoring request)."""
+        return self.add(
+            "llm",
+            stage=stage,
+            prompt=prompt,
+            response=reply.text,
+            model=reply.model,
+            input_tokens=reply.input_tokens,
+            output_tokens=reply.output_tokens,
+            cost_usd=reply.cost_usd,
+            latency_s=reply.latency_s,
+            cached=reply.cached,
+        )
+
     def summary(self) -> dict[str, Any]:
         calls = [e for e in self if e["kind"] == "llm"]
         costs = [e["cost_usd"] for e in calls]
@@ -70,18 +85,7 @@ class Chat:
         self.messages.append({"role": "user", "content": prompt})
         reply: Completion = self.llm.complete(self.messages, max_tokens=self.max_tokens)
         self.messages.append({"role": "assistant", "content": reply.text})
-        self.trace.add(
-            "llm",
-            stage=stage,
-            prompt=prompt,
-            response=reply.text,
-            model=reply.model,
-            input_tokens=reply.input_tokens,
-            output_tokens=reply.output_tokens,
-            cost_usd=reply.cost_usd,
-            latency_s=reply.latency_s,
-            cached=reply.cached,
-        )
+        self.trace.llm(stage, prompt, reply)
         return reply.text
 
 

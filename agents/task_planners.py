@@ -7,27 +7,34 @@ time (as in the paper, robots are not coordinated with each other).
 - ``task_naive``: the whole sequence at once, executed without checks.
 - ``task_feedback``: the whole sequence, each sub-task checked with the
   planner; infeasible ones are fed back and the LLM re-plans (up to 5 times).
-- ``saycan``: one sub-task at a time: the LLM rates every candidate (each
+- ``saycan``: one sub-task at a time: the LLM scores every candidate (each
   region, and ``done``); the top K=5 are checked with the planner and the best
-  product rating x feasibility is taken. Backends without token
-  log-probabilities (Anthropic's API has none) rate by prompt, asking for a
-  probability per candidate; this implementation always rates by prompt.
+  product likelihood x feasibility is taken. The likelihood is SayCan's own
+  (the summed token log-probabilities of the candidate's text after the
+  prompt, normalised over the candidates) where the backend gives them
+  (``client.score``; an OpenAI-compatible server such as vLLM), else a rating
+  by prompt: the LLM writes a probability per candidate (Anthropic's API has
+  no log-probabilities). ``scoring="auto"`` (the default) picks the first and
+  falls back to the second once a backend refuses; ``"logprobs"`` and
+  ``"rating"`` force one.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
 from agents.base import Agent, Chat, fill
+from agents.llm import LLMClient, ScoringUnsupportedError
 from agents.parsing import ResponseParseError, extract_plan, extract_ratings
 from planners import PlanResult
 from planners.stl import Enter, Finally
 
 MAX_REPROMPTS = 5
 TOP_K = 5
+SCORING = ("auto", "logprobs", "rating")
 
 
 @dataclass
@@ -141,31 +148,33 @@ class SayCan(TaskPlanner):
     method: ClassVar[str] = "saycan"
     multi_agent: ClassVar[bool] = False
 
+    def __init__(self, llm: LLMClient | None = None, *, scoring: str = "auto", **options: Any):
+        super().__init__(llm, **options)
+        if scoring not in SCORING:
+            raise ValueError(f"saycan scoring must be one of {SCORING}, not {scoring!r}")
+        if scoring == "logprobs" and not getattr(llm, "can_score", False):
+            raise ValueError(
+                "saycan scoring='logprobs' needs a client with token log-probabilities "
+                "(client.score), such as an OpenAI-compatible server; use 'auto' or 'rating'"
+            )
+        self.scoring = scoring
+
     def plan(self, text: str) -> dict[str, np.ndarray]:
         ctx = self.context
         names = list(ctx.regions)
         candidates = [f"enter({r})" for r in names] + ["done"]
-        listed = "\n".join(f"{k}. {c}" for k, c in enumerate(candidates, start=1))
         route = Route([[*ctx.starts[0], 0.0]])
         done: list[str] = []
         for step in range(2 * len(names) + 2):
-            prompt = fill(
-                "saycan_rate",
-                environment=text,
-                instruction=ctx.instruction,
-                previous=", ".join(f"enter({r})" for r in done) or "none",
-                candidates=listed,
-            )
-            # Each step is its own prompt, as in SayCan: the history is in $previous.
-            answer = Chat(self.llm, self.trace, max_tokens=self.max_tokens).ask(
-                prompt, stage=f"rate_{step}"
-            )
-            try:
-                ratings = extract_ratings(answer, len(candidates))
-            except ResponseParseError as error:
-                self.trace.add("check", problems=error.problems)
+            values = {
+                "environment": text,
+                "instruction": ctx.instruction,
+                "previous": ", ".join(f"enter({r})" for r in done) or "none",
+            }
+            likelihoods = self.likelihoods(step, values, candidates)
+            if likelihoods is None:
                 break
-            choice = self.choose(route, candidates, ratings)
+            choice = self.choose(route, candidates, likelihoods)
             if choice is None or choice[0] == "done":
                 break
             region, result = choice
@@ -175,10 +184,40 @@ class SayCan(TaskPlanner):
             route = self.route(0, done)  # the same legs, the last one ending at the goal
         return self.as_plan({ctx.agents[0]: route})
 
+    def likelihoods(self, step: int, values: dict, candidates: list[str]) -> list[float] | None:
+        """How likely each candidate is as the next step; None (traced) when unreadable."""
+        if self.scoring == "logprobs" or (
+            self.scoring == "auto" and getattr(self.llm, "can_score", False)
+        ):
+            prompt = fill("saycan_score", **values).rstrip()
+            try:
+                reply = self.llm.score(prompt, [f" {c}" for c in candidates])
+            except ScoringUnsupportedError as error:
+                self.trace.add("check", problems=[str(error)])
+                if self.scoring == "logprobs":
+                    return None
+                self.trace.add("scoring", fallback="rating", reason=str(error))
+            else:
+                self.trace.llm(f"score_{step}", prompt, reply)
+                logp = np.asarray(reply.logprobs, dtype=float)
+                weights = np.exp(logp - logp.max())
+                return list(weights / weights.sum())
+        listed = "\n".join(f"{k}. {c}" for k, c in enumerate(candidates, start=1))
+        prompt = fill("saycan_rate", **values, candidates=listed)
+        # Each step is its own prompt, as in SayCan: the history is in $previous.
+        answer = Chat(self.llm, self.trace, max_tokens=self.max_tokens).ask(
+            prompt, stage=f"rate_{step}"
+        )
+        try:
+            return extract_ratings(answer, len(candidates))
+        except ResponseParseError as error:
+            self.trace.add("check", problems=error.problems)
+            return None
+
     def choose(
         self, route: Route, candidates: list[str], ratings: list[float]
     ) -> tuple[str, PlanResult | None] | None:
-        """The top-K candidate with the best rating x feasibility; None if none is feasible."""
+        """The top-K candidate with the best likelihood x feasibility; None if none is feasible."""
         order = sorted(range(len(candidates)), key=lambda k: -ratings[k])[:TOP_K]
         best, best_score = None, 0.0
         scores = {}

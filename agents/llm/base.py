@@ -32,6 +32,13 @@ class Completion:
 
 
 @dataclass(frozen=True)
+class Scores(Completion):
+    """Log-likelihoods of continuations of one prompt (SayCan's scoring); ``text`` lists them."""
+
+    logprobs: tuple[float, ...] = ()
+
+
+@dataclass(frozen=True)
 class Request:
     """Everything that determines a response: what the cache keys on."""
 
@@ -65,6 +72,30 @@ class LLMClient(Protocol):
     ) -> Completion: ...
 
 
+@dataclass(frozen=True)
+class ScoreRequest:
+    """How likely is each continuation after ``prompt``: what a scoring cache keys on."""
+
+    prompt: str
+    continuations: tuple[str, ...]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"score": {"prompt": self.prompt, "continuations": list(self.continuations)}}
+
+
+@runtime_checkable
+class LogprobScorer(Protocol):
+    """A client that can also score continuations by token log-probabilities.
+
+    ``can_score`` is False where the backend turned out to have no
+    log-probabilities; methods then fall back to what needs only ``complete``.
+    """
+
+    can_score: bool
+
+    def score(self, prompt: str, continuations: Sequence[str]) -> Scores: ...
+
+
 class LLMError(RuntimeError):
     """A request that could not be answered; the message says why."""
 
@@ -75,6 +106,10 @@ class MissingAPIKeyError(LLMError):
 
 class ReplayMissError(LLMError):
     """A replay-only cache was asked something it never recorded."""
+
+
+class ScoringUnsupportedError(LLMError):
+    """The backend cannot give token log-probabilities of a given text."""
 
 
 def make_request(
@@ -110,3 +145,20 @@ def make_request(
             raise ValueError("stop must be a list of non-empty strings")
         stops = tuple(stop)
     return Request(tuple(items), system, max_tokens, stops)
+
+
+def make_score_request(prompt: str, continuations: Sequence[str]) -> ScoreRequest:
+    """Validated form of a scoring request."""
+    if not isinstance(prompt, str) or not prompt:
+        raise ValueError("prompt must be a non-empty string")
+    if isinstance(continuations, str) or not isinstance(continuations, Sequence):
+        raise ValueError("continuations must be a list of strings")
+    if not continuations or not all(isinstance(c, str) and c for c in continuations):
+        raise ValueError("continuations must be a non-empty list of non-empty strings")
+    return ScoreRequest(prompt, tuple(continuations))
+
+
+def scores_text(continuations: Sequence[str], logprobs: Sequence[float]) -> str:
+    """The readable form of scores kept in traces: one ``continuation: log p`` line each."""
+    pairs = zip(continuations, logprobs, strict=True)
+    return "\n".join(f"{c.strip()}: {lp:.4f}" for c, lp in pairs)

@@ -1,7 +1,8 @@
 """Record and replay LLM answers on disk, so a rerun costs nothing and a run can be published.
 
 Layout: ``DIR/<model>/<sha256 of the request>.json``, one file per request,
-holding the request and the completion (never a key). Files are written to a
+holding the request and the completion (never a key); scoring requests
+(token log-probabilities, SayCan) go to ``DIR/<model>/scores/``. Files are written to a
 temporary name and renamed into place, so parallel workers sharing a
 directory never see a half-written entry; two workers racing on the same
 request both succeed and one answer wins.
@@ -14,7 +15,7 @@ import json
 import os
 import re
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from agents.llm.base import (
@@ -24,13 +25,16 @@ from agents.llm.base import (
     Message,
     ReplayMissError,
     Request,
+    ScoreRequest,
+    Scores,
     make_request,
+    make_score_request,
 )
 
 MODES = ("record", "replay")
 
 
-def request_key(request: Request) -> str:
+def request_key(request: Request | ScoreRequest) -> str:
     canonical = json.dumps(request.to_dict(), sort_keys=True, ensure_ascii=False)
     return hashlib.sha256(canonical.encode()).hexdigest()
 
@@ -79,8 +83,18 @@ class CachedClient:
             )
         return models[0]
 
-    def path_for(self, request: Request) -> Path:
-        return self.root / _slug(self.model) / f"{request_key(request)}.json"
+    @property
+    def can_score(self) -> bool:
+        """Recording: whether the wrapped client can; replaying: whether scores were recorded."""
+        if self.mode == "replay" or self.client is None:
+            return (self.root / _slug(self.model) / "scores").is_dir()
+        return bool(getattr(self.client, "can_score", False))
+
+    def path_for(self, request: Request | ScoreRequest) -> Path:
+        folder = self.root / _slug(self.model)
+        if isinstance(request, ScoreRequest):
+            folder = folder / "scores"
+        return folder / f"{request_key(request)}.json"
 
     def complete(
         self,
@@ -91,35 +105,54 @@ class CachedClient:
         stop: Sequence[str] | None = None,
     ) -> Completion:
         request = make_request(messages, system, max_tokens, stop)
+        return self._answer(
+            request,
+            request.messages[-1][1],
+            lambda client: client.complete(
+                list(request.to_dict()["messages"]),
+                system=request.system,
+                max_tokens=request.max_tokens,
+                stop=list(request.stop) if request.stop else None,
+            ),
+        )
+
+    def score(self, prompt: str, continuations: Sequence[str]) -> Scores:
+        request = make_score_request(prompt, continuations)
+        return self._answer(
+            request,
+            request.prompt[-80:],
+            lambda client: client.score(request.prompt, list(request.continuations)),
+        )
+
+    def _answer(
+        self, request: Request | ScoreRequest, last: str, ask: Callable[[LLMClient], Completion]
+    ) -> Completion:
         path = self.path_for(request)
         if path.exists():
             self.hits += 1
-            return self._read(path)
+            return self._read(path, Scores if isinstance(request, ScoreRequest) else Completion)
         self.misses += 1
         if self.mode == "replay" or self.client is None:
-            first = request.messages[-1][1][:80].replace("\n", " ")
+            first = last[:80].replace("\n", " ")
             raise ReplayMissError(
                 f"no recorded answer for this request to {self.model} in {str(self.root)!r} "
                 f"(key {path.stem[:12]}, last message starts {first!r})"
             )
-        completion = self.client.complete(
-            list(request.to_dict()["messages"]),
-            system=request.system,
-            max_tokens=request.max_tokens,
-            stop=list(request.stop) if request.stop else None,
-        )
+        completion = ask(self.client)
         self._write(path, request, completion)
         return completion
 
-    def _read(self, path: Path) -> Completion:
+    def _read(self, path: Path, kind: type[Completion]) -> Completion:
         try:
             entry = json.loads(path.read_text())
             recorded = entry["completion"]
-            return Completion(**{**recorded, "cost_usd": 0.0, "cached": True})
+            if "logprobs" in recorded:
+                recorded = {**recorded, "logprobs": tuple(recorded["logprobs"])}
+            return kind(**{**recorded, "cost_usd": 0.0, "cached": True})
         except (OSError, ValueError, KeyError, TypeError) as error:
             raise LLMError(f"unreadable cache entry {str(path)!r}: {error}") from None
 
-    def _write(self, path: Path, request: Request, completion: Completion) -> None:
+    def _write(self, path: Path, request: Request | ScoreRequest, completion: Completion) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
         entry = {"request": request.to_dict(), "completion": completion.to_dict()}
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=".json")

@@ -5,9 +5,20 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Sequence
 
-from agents.llm.base import Completion, LLMError, Message, Request, make_request
+from agents.llm.base import (
+    Completion,
+    LLMError,
+    Message,
+    Request,
+    Scores,
+    ScoringUnsupportedError,
+    make_request,
+    make_score_request,
+    scores_text,
+)
 
 Responder = Callable[[Request], str]
+Scorer = Callable[[str, Sequence[str]], Sequence[float]]
 
 
 class ScriptedClient:
@@ -16,9 +27,19 @@ class ScriptedClient:
     Every request received is kept in :attr:`calls` (as its ``to_dict()``), so a
     test can assert exactly what a method sent. Token counts are whitespace word
     counts: a stand-in, marked as such by the model name ``scripted``.
+
+    With ``scorer(prompt, continuations) -> log-probabilities`` it also plays a
+    backend with token log-probabilities (SayCan's scoring); scoring requests
+    are kept in :attr:`calls` too, as ``{"score": {...}}``.
     """
 
-    def __init__(self, responses: Sequence[str] | Responder, model: str = "scripted"):
+    def __init__(
+        self,
+        responses: Sequence[str] | Responder,
+        model: str = "scripted",
+        *,
+        scorer: Scorer | None = None,
+    ):
         if callable(responses):
             self._responder: Responder | None = responses
             self._responses: list[str] = []
@@ -29,6 +50,8 @@ class ScriptedClient:
             self._responses = list(responses)
         self.model = model
         self.calls: list[dict] = []
+        self._scorer = scorer
+        self.can_score = scorer is not None
 
     def complete(
         self,
@@ -66,4 +89,26 @@ class ScriptedClient:
             model=self.model,
             latency_s=time.perf_counter() - start,
             cost_usd=0.0,
+        )
+
+    def score(self, prompt: str, continuations: Sequence[str]) -> Scores:
+        request = make_score_request(prompt, continuations)
+        if self._scorer is None:
+            raise ScoringUnsupportedError("this scripted client was given no scorer")
+        start = time.perf_counter()
+        self.calls.append(request.to_dict())
+        logprobs = [float(v) for v in self._scorer(request.prompt, request.continuations)]
+        if len(logprobs) != len(request.continuations):
+            raise LLMError(
+                f"scripted scorer gave {len(logprobs)} scores for "
+                f"{len(request.continuations)} continuations"
+            )
+        return Scores(
+            text=scores_text(request.continuations, logprobs),
+            input_tokens=len(request.prompt.split()) * len(logprobs),
+            output_tokens=0,
+            model=self.model,
+            latency_s=time.perf_counter() - start,
+            cost_usd=0.0,
+            logprobs=tuple(logprobs),
         )

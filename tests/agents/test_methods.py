@@ -221,6 +221,58 @@ def test_saycan_steps_through_rated_candidates():
     assert sum(e["kind"] == "saycan" for e in agent.trace) == 3
 
 
+def saycan_scorer(sequence: list[str]):
+    """Log-probabilities favouring the next region of ``sequence`` after the prompt's history."""
+
+    def score(prompt: str, continuations) -> list[float]:
+        done = prompt.rsplit("Sub-tasks done so far:", 1)[1].splitlines()[0]
+        n = done.count("enter(")
+        want = f" enter({sequence[n]})" if n < len(sequence) else " done"
+        return [-0.2 if c == want else -6.0 for c in continuations]
+
+    return score
+
+
+def test_saycan_scores_by_logprobs_where_the_backend_has_them():
+    llm = ScriptedClient([], scorer=saycan_scorer(["MasterBedroom", "RestRoom"]))
+    agent = make_agent("saycan", llm=llm, planner_timeout=20)
+    outcome = run_episode(agent, make_env("HouseWorld1", agent), seed=3)
+    assert outcome["success"] and outcome["llm_calls"] == 3
+    assert [set(c) for c in llm.calls] == [{"score"}] * 3  # no rating prompt was sent
+    first = llm.calls[0]["score"]
+    assert first["prompt"].endswith("Sub-tasks done so far: none\nNext sub-task:")
+    assert " done" in first["continuations"] and " enter(RestRoom)" in first["continuations"]
+    assert "enter(MasterBedroom)" in llm.calls[1]["score"]["prompt"].splitlines()[-2]
+    scores = [e["scores"] for e in agent.trace if e["kind"] == "saycan"]
+    assert max(scores[0], key=scores[0].get) == "enter(MasterBedroom)"
+
+
+def test_saycan_falls_back_to_rating_when_the_server_has_no_logprobs():
+    from autotamp_envs import get_scenario
+    from tests.llm.fake_server import FakeServer, chat_completion
+
+    regions = [r.name for r in get_scenario("HouseWorld1").instances[0].regions]
+    with FakeServer() as server:
+        server.answers.append((404, {"error": "no /completions here"}))
+        server.answers += [
+            (200, chat_completion(a))
+            for a in saycan_answers(regions, ["MasterBedroom", "RestRoom"])
+        ]
+        agent = make_agent("saycan", llm=f"openai:{server.url}/v1#m", planner_timeout=20)
+        outcome = run_episode(agent, make_env("HouseWorld1", agent), seed=3)
+    assert outcome["success"]
+    paths = [r["path"] for r in server.requests]
+    assert paths == ["/v1/completions"] + ["/v1/chat/completions"] * 3
+    assert sum(e["kind"] == "scoring" for e in agent.trace) == 1  # the fallback, once
+
+
+def test_saycan_scoring_option_is_checked():
+    with pytest.raises(ValueError, match="needs a client with token log-probabilities"):
+        make_agent("saycan", llm=ScriptedClient([]), scoring="logprobs")
+    with pytest.raises(ValueError, match="scoring must be one of"):
+        make_agent("saycan", llm=ScriptedClient([]), scoring="likelihood")
+
+
 @pytest.mark.parametrize("method", ["saycan", "task_feedback"])
 def test_single_agent_methods_refuse_multi_agent_scenarios(method):
     agent = make_agent(method, llm=ScriptedClient([]))

@@ -70,3 +70,30 @@ def chat_completion(text: str, model: str = "local-model", n_in=5, n_out=3) -> d
         "choices": [{"index": 0, "message": {"role": "assistant", "content": text}}],
         "usage": {"prompt_tokens": n_in, "completion_tokens": n_out},
     }
+
+
+def echo_completion(texts: list[str], chunk: int = 3, model: str = "local-model") -> dict:
+    """A legacy completions answer echoing each text in ``chunk``-character tokens.
+
+    Each echoed token's log-probability is ``-0.1 * len(token)`` (the first, as
+    real servers do, has none), then one generated token follows.
+    """
+    choices = []
+    for i, text in enumerate(texts):
+        tokens = [text[k : k + chunk] for k in range(0, len(text), chunk)] + ["!"]
+        offsets = [k for k in range(0, len(text), chunk)] + [len(text)]
+        logprobs = [None] + [-0.1 * len(t) for t in tokens[1:-1]] + [-5.0]
+        choices.append(
+            {
+                "index": i,
+                "text": text + "!",
+                "logprobs": {"tokens": tokens, "token_logprobs": logprobs, "text_offset": offsets},
+            }
+        )
+    n_in = sum(len(t) for t in texts) // chunk
+    return {
+        "object": "text_completion",
+        "model": model,
+        "choices": choices,
+        "usage": {"prompt_tokens": n_in, "completion_tokens": len(texts)},
+    }

@@ -14,12 +14,18 @@ from agents.llm import (
     LLMError,
     MissingAPIKeyError,
     ReplayMissError,
+    ScoringUnsupportedError,
     ScriptedClient,
     cost_usd,
     make_client,
     make_request,
 )
-from tests.llm.fake_server import FakeServer, anthropic_message, chat_completion
+from tests.llm.fake_server import (
+    FakeServer,
+    anthropic_message,
+    chat_completion,
+    echo_completion,
+)
 
 USER = [{"role": "user", "content": "Go to the kitchen, then the bedroom."}]
 FAKE_KEY = "sk-test-not-a-real-key-0123456789"
@@ -188,6 +194,53 @@ def test_openai_compatible_reports_failure():
     assert len(server.requests) == 1  # a client error is not retried
 
 
+def test_openai_compatible_scores_continuations_from_echoed_logprobs():
+    prompt, continuations = "Next step:", [" enter(Kitchen)", " done"]
+    texts = [prompt + c for c in continuations]
+    with FakeServer() as server:
+        server.answers.append((200, echo_completion(texts)))
+        client = make_client(f"openai:{server.url}/v1#local-model")
+        scores = client.score(prompt, continuations)
+    body = server.requests[-1]["body"]
+    assert server.requests[-1]["path"] == "/v1/completions"
+    assert body["prompt"] == texts and body["echo"] is True and body["logprobs"] >= 1
+    # 3-character tokens from offset 9 (": e" straddles the boundary) to the text's end;
+    # the generated token is not counted.
+    expected = [sum(-0.1 * len(text[k : k + 3]) for k in range(9, len(text), 3)) for text in texts]
+    assert scores.logprobs == pytest.approx(expected)
+    assert scores.logprobs[0] < scores.logprobs[1]  # the longer continuation is less likely
+    assert "enter(Kitchen): " in scores.text and scores.input_tokens > 0
+
+
+@pytest.mark.parametrize(
+    "answer", [(400, {"error": "echo is not supported"}), (200, chat_completion("no logprobs"))]
+)
+def test_openai_compatible_without_logprobs_says_so_once(answer):
+    with FakeServer() as server:
+        server.answers.append(answer)
+        client = make_client(f"openai:{server.url}/v1#m")
+        assert client.can_score
+        with pytest.raises(ScoringUnsupportedError):
+            client.score("Next:", [" a", " b"])
+        assert not client.can_score
+        with pytest.raises(ScoringUnsupportedError):
+            client.score("Next:", [" a", " b"])
+    assert len(server.requests) == 1  # the second refusal costs no request
+
+
+def test_scripted_scorer_and_bad_scoring_requests():
+    client = ScriptedClient([], scorer=lambda prompt, options: [-len(o) for o in options])
+    assert client.can_score and not ScriptedClient([]).can_score
+    assert client.score("p", [" ab", " a"]).logprobs == (-3.0, -2.0)
+    assert client.calls == [{"score": {"prompt": "p", "continuations": [" ab", " a"]}}]
+    with pytest.raises(ValueError, match="non-empty list"):
+        client.score("p", [])
+    with pytest.raises(ScoringUnsupportedError):
+        ScriptedClient([]).score("p", [" a"])
+    with pytest.raises(LLMError, match="1 scores for 2"):
+        ScriptedClient([], scorer=lambda p, o: [0.0]).score("p", [" a", " b"])
+
+
 # --- record / replay -------------------------------------------------------------------------
 
 
@@ -205,6 +258,22 @@ def test_cache_records_then_replays_without_calls(tmp_path):
     assert replay.complete(USER, system="different").text == "answer two"
     with pytest.raises(ReplayMissError, match="no recorded answer"):
         replay.complete([{"role": "user", "content": "never asked"}])
+
+
+def test_cache_records_and_replays_scores(tmp_path):
+    live = ScriptedClient([], model="m", scorer=lambda p, o: [-1.0, -2.0])
+    cache = CachedClient(live, tmp_path)
+    assert cache.can_score
+    first = cache.score("p", [" a", " b"])
+    again = cache.score("p", [" a", " b"])
+    assert len(live.calls) == 1 and again.cached and again.logprobs == first.logprobs
+    replay = make_client(f"replay:{tmp_path}")
+    assert replay.can_score and replay.score("p", [" a", " b"]).logprobs == (-1.0, -2.0)
+    with pytest.raises(ReplayMissError):
+        replay.score("p", [" a", " c"])
+    plain = tmp_path / "plain"
+    CachedClient(ScriptedClient(["x"], model="m"), plain).complete(USER)
+    assert not make_client(f"replay:{plain}").can_score  # nothing scored: SayCan rates by prompt
 
 
 def test_cache_never_stores_the_key(tmp_path):
