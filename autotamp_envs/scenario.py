@@ -325,3 +325,16 @@ def points_from(raw: list[list[float]]) -> tuple[Point, ...]:
 
 def route_from(raw: list[list[list[float]]] | None) -> tuple[tuple[Point, ...], ...] | None:
     return None if raw is None else tuple(points_from(r) for r in raw)
+
+
+def suite_instance(raw: dict[str, Any], facts: dict[str, Any], **fields: Any) -> Instance:
+    """An instance of ``suite.json``: the bookkeeping every entry shares (its name, where it
+    comes from, whether it is new here, its reference route and delays), plus ``fields``."""
+    return Instance(
+        name=raw["name"],
+        source=raw.get("source", facts["source"]),
+        new=bool(raw.get("new", False)),
+        route=route_from(raw.get("route")),
+        delays=tuple(raw["delays"]) if "delays" in raw else None,
+        **fields,
+    )

@@ -12,8 +12,8 @@ time, mean robustness; ``--json`` writes one row per problem.
 Reference tasks: each scenario's default task (``Scenario.default_spec``:
 Chip's Challenge keys before doors and every goal, Overcooked's ingredients
 then CookingRoom, Rover's observation/transmit/charge rules, Wall's goals);
-for HouseWorld1 also the ten HouseWorld task types of the paper's
-instructions (``HOUSEWORLD_TASKS``, written for this benchmark). When the
+for HouseWorld1 also the reference formulas of the dataset's ten HouseWorld
+tasks (``autotamp_envs.dataset_build.HOUSEWORLD_REFERENCES``). When the
 dataset of cases exists (``autotamp_envs.dataset.load``) its distinct
 planning problems are used instead (``--cases`` of them spread over the list,
 0 for all; ``--source`` forces one or the other).
@@ -33,51 +33,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-#: HouseWorld task types (the ten instructions of the paper's HouseWorld, one
-#: formula each, written here; colours: MasterBedroom green, Bedroom pink,
-#: RestRoom yellow, RestRoom2 red, Kitchen cyan, LivingRoom and ExerciseRoom
-#: blue, DiningRoom purple).
-_ROOMS = [
-    "Kitchen",
-    "RestRoom2",
-    "MasterBedroom",
-    "Bedroom",
-    "LivingRoom",
-    "ExerciseRoom",
-    "RestRoom",
-    "DiningRoom",
-]
-
-
-def _all_rooms(extra: str = "") -> str:
-    return " & ".join(f"F enter({r})" for r in _ROOMS) + extra
-
-
-HOUSEWORLD_TASKS: dict[str, str] = {
-    "task01": "F (enter(MasterBedroom) & F enter(RestRoom))",
-    "task02": "F (enter(RestRoom) & F (enter(Bedroom) & F enter(RestRoom2))) & "
-    "F (enter(Kitchen) & F enter(RestRoom2)) & F (enter(DiningRoom) & F enter(RestRoom2))",
-    "task03": "F (enter(MasterBedroom) & F enter(RestRoom)) & G !enter(LivingRoom)",
-    "task04": "F (enter(Kitchen) & F (G[0,5] enter(Bedroom) & F enter(RestRoom))) & "
-    "G !enter(LivingRoom) & G !enter(ExerciseRoom)",
-    "task05": "F enter(Bedroom) & F enter(DiningRoom) & G !enter(RestRoom2)",
-    "task06": " & ".join(f"F enter({r})" for r in _ROOMS if r not in ("Bedroom", "Kitchen"))
-    + " & G !enter(Bedroom) & G !enter(Kitchen)",
-    "task07": "(!enter(RestRoom) U enter(Kitchen)) & (!enter(RestRoom2) U enter(Kitchen)) & "
-    "F enter(RestRoom) & F enter(RestRoom2) & G !enter(LivingRoom) & G !enter(ExerciseRoom)",
-    "task08": "F (enter(Kitchen) & F (G[0,10] enter(Bedroom) & F (enter(LivingRoom) & "
-    "F enter(Kitchen)))) & G !enter(ExerciseRoom)",
-    "task09": _all_rooms(" & (!enter(Bedroom) U enter(LivingRoom))"),
-    "task10": _all_rooms(
-        "".join(f" & (!enter({r}) U enter(LivingRoom))" for r in _ROOMS if r != "LivingRoom")
-        + "".join(
-            f" & F (enter({r}) & F enter(ExerciseRoom))"
-            for r in _ROOMS
-            if r not in ("LivingRoom", "ExerciseRoom")
-        )
-    ),
-}
 
 SCENARIOS = ("HouseWorld1", "HouseWorld2", "ChipsChallenge", "Overcooked", "Rover", "Wall")
 
@@ -99,6 +54,7 @@ def reference_cases(name: str, cases: int, seed: int, source: str = "auto") -> l
     dataset is there), else the scenario's default task and the HouseWorld task types on
     ``cases`` start draws per instance."""
     import autotamp_envs
+    from autotamp_envs.dataset_build import HOUSEWORLD_REFERENCES
 
     if source in ("auto", "dataset"):
         found = _dataset_cases(name, cases)
@@ -114,7 +70,8 @@ def reference_cases(name: str, cases: int, seed: int, source: str = "auto") -> l
             task = sc.default_task(i, rng)
             out.append(Case(name, i, k, "default", task, task.formula))
             if name == "HouseWorld1":
-                for label, formula in HOUSEWORLD_TASKS.items():
+                for number, formula in HOUSEWORLD_REFERENCES.items():
+                    label = f"task{number:02d}"
                     if formula != task.formula:
                         out.append(Case(name, i, k, label, task, formula))
     return out

@@ -9,7 +9,7 @@ from autotamp_envs.scenario import (
     Scenario,
     points_from,
     regions_from,
-    route_from,
+    suite_instance,
     walls_from,
 )
 
@@ -29,16 +29,13 @@ class Overcooked(Scenario):
         for raw in choices["instances"]:
             regions = raw.get("regions")
             out.append(
-                Instance(
-                    name=raw["name"],
+                suite_instance(
+                    raw,
+                    facts,
                     regions=regions_from(regions if regions is not None else facts["regions"]),
                     obstacles=walls,
                     starts=points_from(raw.get("starts") or facts["agent_starts_in_source"]),
                     vmax=vmax,
-                    source=raw.get("source", facts["source"]),
-                    new=bool(raw.get("new", False)),
-                    route=route_from(raw.get("route")),
-                    delays=tuple(raw["delays"]) if "delays" in raw else None,
                 )
             )
         return out

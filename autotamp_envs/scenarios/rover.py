@@ -5,7 +5,14 @@ from __future__ import annotations
 from typing import Any
 
 from autotamp_envs.geometry import as_box
-from autotamp_envs.scenario import Instance, Region, Scenario, points_from, route_from, walls_from
+from autotamp_envs.scenario import (
+    Instance,
+    Region,
+    Scenario,
+    points_from,
+    suite_instance,
+    walls_from,
+)
 
 
 class Rover(Scenario):
@@ -39,17 +46,14 @@ class Rover(Scenario):
                 for i, b in enumerate(spots)
             ]
             out.append(
-                Instance(
-                    name=raw["name"],
+                suite_instance(
+                    raw,
+                    facts,
                     regions=(*obs, *fixed),
                     obstacles=walls,
                     starts=points_from(raw.get("starts") or facts["agent_starts_in_source"]),
                     vmax=float(params["vmax"]),
                     time_limit=float(params["tmax"]),
-                    source=raw.get("source", facts["source"]),
-                    new=bool(raw.get("new", False)),
-                    route=route_from(raw.get("route")),
-                    delays=tuple(raw["delays"]) if "delays" in raw else None,
                 )
             )
         return out

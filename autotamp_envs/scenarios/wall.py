@@ -5,7 +5,14 @@ from __future__ import annotations
 from typing import Any
 
 from autotamp_envs.geometry import as_box
-from autotamp_envs.scenario import Instance, Region, Scenario, points_from, route_from, walls_from
+from autotamp_envs.scenario import (
+    Instance,
+    Region,
+    Scenario,
+    points_from,
+    suite_instance,
+    walls_from,
+)
 
 
 class Wall(Scenario):
@@ -26,18 +33,15 @@ class Wall(Scenario):
                 for i, b in enumerate(spec["goals"])
             ]
             out.append(
-                Instance(
-                    name=raw["name"],
+                suite_instance(
+                    raw,
+                    facts,
                     regions=tuple(goals),
                     obstacles=walls,
                     starts=points_from(spec["starts"]),
                     vmax=float(spec["vmax"]),
                     time_limit=float(spec["tmax"]),
-                    source=raw.get("source", facts["source"]),
-                    new=bool(raw.get("new", False)),
                     goal_regions=tuple(g.name for g in goals),
-                    route=route_from(raw.get("route")),
-                    delays=tuple(raw["delays"]) if "delays" in raw else None,
                 )
             )
         return out

@@ -9,12 +9,18 @@ from agents.bench import planner as bench
 from planners.stl import parse
 
 
-def test_houseworld_task_formulas_parse() -> None:
+def test_houseworld_reference_problems_are_the_datasets_tasks() -> None:
     import autotamp_envs
+    from autotamp_envs.dataset_build import HOUSEWORLD_REFERENCES
 
+    cases = bench.reference_cases("HouseWorld1", 1, seed=0, source="reference")
     regions = autotamp_envs.get_scenario("HouseWorld1").instances[0].region_boxes()
-    for name, text in bench.HOUSEWORLD_TASKS.items():
-        assert parse(text, regions), name
+    by_label = {c.label: c.formula for c in cases}
+    assert by_label["default"] == cases[0].task.formula
+    for number, formula in HOUSEWORLD_REFERENCES.items():
+        if formula != cases[0].task.formula:
+            assert by_label[f"task{number:02d}"] == formula
+    assert all(parse(c.formula, regions) for c in cases)
 
 
 def test_bench_runs_and_writes_rows(tmp_path: Path, capsys) -> None:
