@@ -173,6 +173,39 @@ def test_replay_directory_reproduces_a_recorded_run(tmp_path, script):
         assert a["llm_calls"] == b["llm_calls"] and b["cost_usd"] == 0.0
 
 
+def test_the_shipped_replay_directory_replays(tmp_path):
+    """examples/replay (recorded by examples/record_replay.py) still matches every prompt."""
+    out = tmp_path / "replay"
+    code = main(
+        [
+            "eval",
+            "--method",
+            "translate,autotamp",
+            "--scenario",
+            "HouseWorld1,Wall",
+            "--cases",
+            "::150",
+            "--llm",
+            f"replay:{ROOT / 'examples' / 'replay'}",
+            "--out",
+            str(out),
+            "--workers",
+            "1",
+            "--no-pictures",
+        ]
+    )
+    assert code == 0
+    found = rows(out)
+    assert len(found) == 8
+    for row in found:
+        hint = "prompts changed? re-record with: python examples/record_replay.py"
+        assert "error" not in row, f"{row['case_id']} {row['method']}: {row.get('reason')} ({hint})"
+        case = dataset.get(row["case_id"])
+        assert parse(row["final_stl"]) == parse(case.reference_stl)
+        assert row["llm_calls"] == (1 if row["method"] == "translate" else 2)
+        assert row["cost_usd"] == 0.0
+
+
 @pytest.mark.parametrize(
     "args, fragment",
     [

@@ -1,0 +1,67 @@
+"""Record the replay directory ``examples/replay``: an LLM run, without an LLM.
+
+A scripted "LLM" (model name ``scripted-reference``) answers every translation
+with the case's reference formula and keeps it in AutoTAMP's semantic check, so
+the directory holds real prompts and well-formed answers of two translator
+methods on a few cases of every scenario. Anyone can then replay it through the
+evaluation, with no key and no cost::
+
+    python examples/record_replay.py            # re-record (after a prompt changes)
+    autotamp eval --method translate,autotamp --scenario all --cases ::150 \\
+        --llm replay:examples/replay --out runs/replay-demo
+
+The scores it gives are the planner's upper bound for a perfect translator,
+not any real model's.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+from pathlib import Path
+
+from agents import make_agent
+from agents.episode import make_env, run_episode
+from agents.llm import CachedClient, ScriptedClient
+from autotamp_envs import dataset
+from planners.stl import parse, to_preorder
+
+HERE = Path(__file__).resolve().parent
+METHODS = ("translate", "autotamp")
+SLICE = slice(None, None, 150)
+MODEL = "scripted-reference"
+
+
+def reference_answers(reference_stl: str):
+    """Answers for one case: the reference formula, then "correct" in every check round."""
+    stl = f"STL: {to_preorder(parse(reference_stl))}"
+
+    def answer(request) -> str:
+        first = len(request.messages) == 1
+        return f"The formula:\n{stl}" if first else f"Verdict: correct\n{stl}"
+
+    return answer
+
+
+def record(directory: Path) -> int:
+    shutil.rmtree(directory, ignore_errors=True)
+    pairs = 0
+    for scenario in dataset.counts():
+        for case in dataset.load(scenario)[SLICE]:
+            for method in METHODS:
+                client = ScriptedClient(reference_answers(case.reference_stl), model=MODEL)
+                # The same agent and environment settings as `autotamp eval`'s workers.
+                agent = make_agent(method, llm=CachedClient(client, directory), seed=0)
+                outcome = run_episode(agent, make_env(scenario, agent), case=case.index, seed=0)
+                pairs += 1
+                print(f"{case.id:28s} {method:10s} success={outcome['success']}")
+    return pairs
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=HERE / "replay")
+    args = parser.parse_args()
+    n = record(args.out)
+    files = sum(1 for _ in args.out.rglob("*.json"))
+    print(f"recorded {n} pairs, {files} answers in {args.out}")
