@@ -36,6 +36,7 @@ def execute(
 
     def on_result(job: Job, result: dict[str, Any]) -> None:
         row = {**result, **{k: job.get(k) for k in ("method", "scenario", "case", "model")}}
+        row.setdefault("case_id", job.get("case_id"))
         row.setdefault("success", False)
         store.append(row)
         written.append(row)

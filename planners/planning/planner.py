@@ -41,6 +41,7 @@ from planners.planning.verify import (
     hold_until,
     obstacle_clearance,
     required_duration,
+    retimed,
     verify,
 )
 from planners.stl.robustness import smooth_error_bound
@@ -447,6 +448,11 @@ class _Run:
                     plans[i][-1, :2] = p.goals[i]
             mech = f"{source}+nlp" + ("+continuation" if level > 0 else "")
             ver = self.consider(plans, mech)
+            slow = None if ver.ok else retimed(plans, p.vmax)
+            if slow is not None:  # IPOPT stopped short of its speed limits: slow down
+                slower = self.consider(slow, mech + "+retimed")
+                if slower.ok:
+                    plans, ver, mech = slow, slower, mech + "+retimed"
             self.stats["nlp"].append(
                 {
                     "source": source,

@@ -26,7 +26,7 @@ from planners.planning.problem import PlanningProblem
 from planners.planning.roadmap import Roadmap, shrink_box
 from planners.planning.spec import Target, TaskReading
 from planners.planning.verify import hold_until, required_duration
-from planners.stl.formula import Formula
+from planners.stl.formula import EachAgent, Finally, Formula
 from planners.stl.robustness import robustness_of_parts
 
 State = tuple[tuple[int, ...], ...]
@@ -44,10 +44,19 @@ class Candidate:
     source: str
     crossings: int = 0  # legs that had to cross a region the task keeps out of
     late: bool = False  # longer than the horizon even at the full speed limit
+    # violated conjuncts other than eventualities (F ...): orderings, prohibitions and
+    # responses, which a longer sequence may or may not mend
+    hard: int = 0
 
     @property
     def key(self) -> tuple[int, float, float]:
         return (self.crossings, -round(self.violation, 9), self.duration)
+
+    @property
+    def orderly_key(self) -> tuple[int, int, float, float]:
+        """Fewest violated non-eventualities first: a prefix visiting fewer regions in a
+        right order before one visiting more in a wrong order."""
+        return (self.crossings, self.hard, -round(self.violation, 9), self.duration)
 
 
 def region_margin(box: np.ndarray, depth: float = 0.4) -> float:
@@ -94,6 +103,7 @@ class SeedBuilder:
         self._crossings = 0
         self.evaluations = 0
         self.formula = problem.formula
+        self.eventual = [_eventual(c) for c in reading.conjuncts]
         regions = dict(problem.regions)
         self._regions = regions
         self.min_duration = required_duration(problem)
@@ -242,7 +252,7 @@ class SeedBuilder:
         """Greedy visit points: [target, point, blocked set of the leg to it] per visit."""
         prob = self.problem
         pos = prob.starts[a].astype(float)
-        visited: set[str] = set()
+        visited: list[str] = []
         out: list[list] = []
         for ti in seq:
             tgt = self.targets[ti]
@@ -254,7 +264,7 @@ class SeedBuilder:
                 return None
             pos = path[-1]
             out.append([tgt, pos, blocked])
-            visited.add(tgt.region)
+            visited.append(tgt.region)
         if prob.goals is not None:
             inside = {n for n, b in self.region_boxes.items() if _inside(pos, b)}
             out.append(
@@ -355,11 +365,19 @@ class SeedBuilder:
         rho = min(vals) if vals else math.inf
         duration = float(max(p[-1, 2] for p in plans))
         violation = sum(min(v, 0.0) for v in vals)
+        hard = sum(v < 0 and not e for v, e in zip(vals, self.eventual, strict=True))
         over = duration - self.problem.horizon
         if over > 0:
             violation -= over * self.problem.vmax
             rho = min(rho, -over * self.problem.vmax)
-        return Candidate(state, plans, rho, violation, duration, source, late=over > 0)
+        return Candidate(state, plans, rho, violation, duration, source, late=over > 0, hard=hard)
+
+
+def _eventual(formula: Formula) -> bool:
+    """``F ...`` (per agent or not): a conjunct that a later visit can still satisfy."""
+    while isinstance(formula, EachAgent):
+        formula = formula.arg
+    return isinstance(formula, Finally)
 
 
 def conjunct_values(
@@ -414,12 +432,20 @@ def beam_search(
 ) -> Iterator[Candidate]:
     """Yield satisfying candidates (exact robustness > 0) best-first; the best failures last.
 
-    Each level appends one target to one agent's sequence (before a terminal
-    target, which must stay last) and keeps the ``width`` best states.
+    Each level appends one target to one agent's sequence (before a closing
+    target, which must stay last) and keeps the ``width`` best states. Where
+    the formula makes some region lift avoidances (``!a U b``: a *bridge*),
+    a level may also append the bridge and then the target, so that routes
+    that must pass a hub between rooms (``G (enter(a) -> (!rest U enter(hub)))``)
+    are reachable without the hub ever looking good on its own.
     """
     prob = builder.problem
     n = prob.n_agents
     targets = builder.targets
+    bridge_regions = (
+        set().union(*builder.reading.unlock.values()) if builder.reading.unlock else set()
+    )
+    bridges = [i for i, t in enumerate(targets) if t.region in bridge_regions and not t.closing]
     start: State = tuple(() for _ in range(n))
     root = builder.evaluate(start, "search")
     seen: set[State] = {start}
@@ -435,10 +461,27 @@ def beam_search(
         children: list[Candidate] = []
         for cand in frontier:
             fresh = [c for c in _expansions(cand.state, targets, n) if c not in seen]
-            if len(fresh) > branching:
-                # evaluate the children whose new leg is shortest first (greedy order)
-                fresh.sort(key=lambda c: builder.append_cost(cand, c))
-                fresh = fresh[:branching]
+            cap = len(targets) + 1
+            bridged = [
+                c
+                for b in bridges
+                for one, then in (
+                    *(
+                        (s, {"exclude": b})
+                        for s in _expansions(cand.state, targets, n, only=b, cap=cap)
+                    ),
+                    *(
+                        (s, {"only": b, "cap": cap})
+                        for s in _expansions(cand.state, targets, n, exclude=b)
+                    ),
+                )
+                for c in _expansions(one, targets, n, **then)
+                if c not in seen and c not in fresh
+            ]
+            # evaluate the children whose new leg is shortest first (greedy order)
+            fresh.sort(key=lambda c: builder.append_cost(cand, c))
+            bridged.sort(key=lambda c: builder.append_cost(cand, c))
+            fresh = fresh[:branching] + list(dict.fromkeys(bridged))[: max(1, branching // 2)]
             for child_state in fresh:
                 seen.add(child_state)
                 child = builder.evaluate(child_state, "search")
@@ -454,28 +497,44 @@ def beam_search(
                 children.append(child)
                 if time.perf_counter() > deadline:
                     break
+        # half the beam by the total violation, half by ordering: either alone loses
+        # tasks the other solves (responses G (a -> F b) look bad until b is appended;
+        # hub orders look good too early by the total)
         children.sort(key=lambda c: c.key)
         frontier = children[:width]
+        orderly = sorted(children[width:], key=lambda c: c.orderly_key)
+        frontier += orderly[: max(1, width // 2)]
     if found == 0 and best is not None:
         yield best
 
 
-def _expansions(state: State, targets: list[Target], n: int) -> Iterator[State]:
+def _expansions(
+    state: State,
+    targets: list[Target],
+    n: int,
+    *,
+    only: int | None = None,
+    exclude: int | None = None,
+    cap: int = 3,
+) -> Iterator[State]:
+    """States with one more (agent, target) visit: target ``only``, or any but ``exclude``."""
     counts: dict[int, int] = {}
     for seq in state:
         for ti in seq:
             counts[ti] = counts.get(ti, 0) + 1
     for ti, tgt in enumerate(targets):
-        if counts.get(ti, 0) >= (1 if tgt.terminal else 3):
+        if (only is not None and ti != only) or ti == exclude:
+            continue
+        if counts.get(ti, 0) >= (1 if tgt.closing else cap):
             continue
         agents = range(n) if tgt.agent is None else [tgt.agent]
         for a in agents:
             seq = state[a]
-            if tgt.terminal:
-                if any(targets[x].terminal for x in seq):
+            if tgt.closing:
+                if any(targets[x].closing for x in seq):
                     continue
                 new = (*seq, ti)
-            elif seq and targets[seq[-1]].terminal:
+            elif seq and targets[seq[-1]].closing:
                 if seq[-1] == ti or (len(seq) > 1 and seq[-2] == ti):
                     continue
                 new = (*seq[:-1], ti, seq[-1])

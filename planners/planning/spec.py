@@ -13,7 +13,8 @@ wrong guess costs search time, never a wrong answer.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
 
 from planners.stl.formula import (
     And,
@@ -43,10 +44,16 @@ class Target:
     dwell: float = 0.0  # seconds to stay once inside; inf = until the end
     earliest: float = 0.0  # absolute time the visit must not end before
     deadline: float = math.inf  # absolute time by which to arrive
+    last: bool = False  # no other target after it ("finally in A, and never again elsewhere")
 
     @property
     def terminal(self) -> bool:
         return math.isinf(self.dwell)
+
+    @property
+    def closing(self) -> bool:
+        """Whether the visit must end the agent's sequence."""
+        return self.terminal or self.last
 
 
 @dataclass
@@ -56,14 +63,23 @@ class TaskReading:
     targets: list[Target]
     avoid: set[str] = field(default_factory=set)  # regions with negative polarity
     unlock: dict[str, set[str]] = field(default_factory=dict)  # region -> regions lifting it
+    # region -> regions whose entry puts its avoidance back (G (enter(a) -> (!r U enter(b))))
+    rearm: dict[str, set[str]] = field(default_factory=dict)
+    # avoidances in force from t = 0 (the others start with a region of ``rearm``:
+    # "F (enter(x) & G !y)" keeps y out only once x is entered)
+    from_start: set[str] = field(default_factory=set)
     conjuncts: list[Formula] = field(default_factory=list)  # top-level conjunction
 
-    def blocked(self, visited: set[str]) -> set[str]:
-        """Regions to keep out of, given the regions visited so far."""
+    def blocked(self, visited: Sequence[str]) -> set[str]:
+        """Regions to keep out of, given the regions visited so far, in order."""
         out = set()
         for r in self.avoid:
-            keys = self.unlock.get(r)
-            if keys is not None and keys & visited:
+            arms = self.rearm.get(r, set())
+            last = max((i for i, v in enumerate(visited) if v in arms), default=-1)
+            if last < 0 and r not in self.from_start:
+                continue  # not armed yet
+            keys = self.unlock.get(r, set())
+            if any(v in keys for v in visited[last + 1 :]):
                 continue
             out.add(r)
         return out
@@ -95,6 +111,9 @@ def read_task(formula: Formula, n_agents: int) -> TaskReading:
     raw: dict[tuple[str, int | None], Target] = {}
     avoid: set[str] = set()
     unlock: dict[str, set[str]] = {}
+    rearm: dict[str, set[str]] = {}
+    from_start: set[str] = set()
+    after: dict[str, set[str]] = {}  # F (enter(x) & G !y ...): regions kept out once in x
 
     def add_target(region: str, agent: int | None, dwell: float, lo: float, hi: float) -> None:
         agents: list[int | None] = list(range(n_agents)) if agent == EACH else [agent]
@@ -112,18 +131,24 @@ def read_task(formula: Formula, n_agents: int) -> TaskReading:
                     min(old.deadline, hi),
                 )
 
-    # walk: (node, polarity, bound agent marker, top-level window or None, temporal stack)
+    # walk: (node, polarity, bound agent marker, top-level window or None, temporal stack,
+    # arm: None where an avoidance holds from t = 0, else the regions whose entry starts
+    # it: the premise of enter(a) -> ..., the regions an F's witness is in, F (enter(a) & ...))
     # window: absolute (lo, hi) of a top-level F chain; under anything else it is None.
-    stack: list[tuple[Formula, int, int | None, tuple[float, float] | None, tuple]] = [
-        (formula, 1, None, (0.0, 0.0), ())
+    stack: list[tuple[Formula, int, int | None, tuple[float, float] | None, tuple, frozenset]] = [
+        (formula, 1, None, (0.0, 0.0), (), None)
     ]
     while stack:
-        node, pol, bound, window, temporal = stack.pop()
+        node, pol, bound, window, temporal, arm = stack.pop()
         if isinstance(node, (Enter, NotEnter)):
             agent = node.agent if node.agent is not None else bound
             positive = (pol > 0) == isinstance(node, Enter)
             if not positive:
                 avoid.add(node.region)
+                if arm is None:
+                    from_start.add(node.region)
+                else:
+                    rearm.setdefault(node.region, set()).update(arm)
                 continue
             dwell = 0.0
             lo, hi = window if window is not None else (0.0, math.inf)
@@ -136,21 +161,24 @@ def read_task(formula: Formula, n_agents: int) -> TaskReading:
             add_target(node.region, agent, dwell, 0.0 if math.isinf(dwell) else lo, hi)
             continue
         if isinstance(node, Not):
-            stack.append((node.arg, -pol, bound, None, temporal))
+            stack.append((node.arg, -pol, bound, None, temporal, arm))
         elif isinstance(node, And | Or):
             keep = window if (isinstance(node, And) and pol > 0) else None
-            stack.append((node.right, pol, bound, keep, temporal))
-            stack.append((node.left, pol, bound, keep, temporal))
+            stack.append((node.right, pol, bound, keep, temporal, arm))
+            stack.append((node.left, pol, bound, keep, temporal, arm))
         elif isinstance(node, Implies):
-            stack.append((node.right, pol, bound, None, temporal))
-            stack.append((node.left, -pol, bound, None, temporal))
+            fire = _armed_by(arm, _atoms(node.left, 1)) if pol > 0 else arm
+            stack.append((node.right, pol, bound, None, temporal, fire))
+            stack.append((node.left, -pol, bound, None, temporal, arm))
         elif isinstance(node, Equiv):
             for side in (node.left, node.right):
-                stack.append((side, pol, bound, None, temporal))
-                stack.append((side, -pol, bound, None, temporal))
+                stack.append((side, pol, bound, None, temporal, arm))
+                stack.append((side, -pol, bound, None, temporal, arm))
         elif isinstance(node, EachAgent):
-            stack.append((node.arg, pol, EACH if bound is None else bound, window, temporal))
+            stack.append((node.arg, pol, EACH if bound is None else bound, window, temporal, arm))
         elif isinstance(node, Finally | Globally):
+            if isinstance(node, Finally) and pol > 0:
+                _note_final_visits(node.arg, after)
             inner = None
             if isinstance(node, Finally) and pol > 0 and window is not None and not temporal:
                 a, b = node.interval.start, node.interval.end
@@ -164,25 +192,72 @@ def read_task(formula: Formula, n_agents: int) -> TaskReading:
                 eff = Globally(node.arg, node.interval)
             else:
                 eff = Finally(node.arg, node.interval)
-            stack.append((node.arg, pol, bound, inner, (*temporal, eff)))
+            witness = isinstance(node, Finally) and pol > 0
+            later = _armed_by(arm, _now_atoms(node.arg)) if witness else arm
+            stack.append((node.arg, pol, bound, inner, (*temporal, eff), later))
         elif isinstance(node, Until):
             if pol > 0:
                 lefts = {
                     n.region
                     for n in _atoms(node.left, -1)  # regions the left side keeps out of
                 }
-                rights = {n.region for n in _atoms(node.right, 1)}
+                # the avoidance lifts when the right side starts to hold: its atoms that
+                # hold "now", not those under an F (task 8: Bedroom, not the later Kitchen)
+                now = _now_atoms(node.right) or _atoms(node.right, 1)
+                rights = {n.region for n in now}
                 for r in lefts:
                     unlock.setdefault(r, set()).update(rights)
-            stack.append((node.right, pol, bound, None, (*temporal, Finally(node.right))))
-            stack.append((node.left, pol, bound, None, temporal))
+            later = _armed_by(arm, _now_atoms(node.right)) if pol > 0 else arm
+            stack.append((node.right, pol, bound, None, (*temporal, Finally(node.right)), later))
+            stack.append((node.left, pol, bound, None, temporal, arm))
         else:
             for c in node.children():
-                stack.append((c, pol, bound, None, temporal))
+                stack.append((c, pol, bound, None, temporal, arm))
+    regions = {t.region for t in raw.values()}
+    for key, t in raw.items():
+        if t.region in after and regions - {t.region} <= after[t.region]:
+            raw[key] = replace(t, last=True)
     targets = sorted(raw.values(), key=lambda t: (t.region, -1 if t.agent is None else t.agent))
-    reading = TaskReading(targets=targets, avoid=avoid, unlock=unlock)
+    reading = TaskReading(
+        targets=targets, avoid=avoid, unlock=unlock, rearm=rearm, from_start=from_start
+    )
     reading.conjuncts = conjuncts(formula)
     return reading
+
+
+def _armed_by(arm: frozenset | None, atoms: list) -> frozenset:
+    return frozenset(arm or ()) | {a.region for a in atoms}
+
+
+def _note_final_visits(formula: Formula, after: dict[str, set[str]]) -> None:
+    """For ``F (enter(x) & G !y & ...)``: once in x, y is kept out for good."""
+    parts = conjuncts(formula)
+    here = [n.region for n in parts if isinstance(n, Enter)]
+    kept_out = {
+        a.region
+        for n in parts
+        if isinstance(n, Globally) and math.isinf(n.interval.end)
+        for a in _atoms(n.arg, -1)
+    }
+    for x in here:
+        after.setdefault(x, set()).update(kept_out)
+
+
+def _now_atoms(formula: Formula) -> list[Enter]:
+    """Positive atoms that must hold at the instant ``formula`` starts to hold."""
+    out: list[Enter] = []
+    stack = [formula]
+    while stack:
+        node = stack.pop()
+        if isinstance(node, Enter):
+            out.append(node)
+        elif isinstance(node, And | Or):
+            stack += [node.right, node.left]
+        elif isinstance(node, EachAgent) or (
+            isinstance(node, Globally) and node.interval.start == 0
+        ):
+            stack.append(node.arg)
+    return out
 
 
 def _atoms(formula: Formula, want: int) -> list[Enter | NotEnter]:

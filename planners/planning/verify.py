@@ -236,6 +236,27 @@ def keep_mask(w: np.ndarray, tol: float) -> np.ndarray:
     return keep
 
 
+def retimed(plans: list[np.ndarray], vmax: float) -> list[np.ndarray] | None:
+    """The same paths, slowed down wherever some robot is too fast; None if none is.
+
+    One time warp serves every robot, so where the robots are relative to each
+    other at each (warped) moment, hence their separations, stays as it was; so
+    do the paths, hence clearances and untimed formulas. Only the durations
+    grow (a time limit or a timed window may then fail: verify says so).
+    """
+    times = np.unique(np.concatenate([w[:, 2] for w in plans]))
+    if times.size < 2:
+        return None
+    pos = [np.column_stack([np.interp(times, w[:, 2], w[:, c]) for c in (0, 1)]) for w in plans]
+    steps = np.max([np.hypot(*np.diff(q, axis=0).T) for q in pos], axis=0)
+    dt = np.diff(times)
+    slow = np.maximum(dt, steps / (vmax * (1.0 - 1e-3)))
+    if np.all(slow <= dt):
+        return None
+    warped = np.concatenate([[times[0]], times[0] + np.cumsum(slow)])
+    return [np.column_stack([q, warped]) for q in pos]
+
+
 def compact(
     problem: PlanningProblem, plans: list[np.ndarray], limit: int
 ) -> tuple[list[np.ndarray], Verification] | None:

@@ -110,11 +110,13 @@ def test_rerun_skips_finished_pairs(tmp_path):
 
 
 def test_resume_after_kill_matches_an_uninterrupted_run(tmp_path):
+    # scenarios whose plans come from the search alone: no deadline cuts them short, so
+    # equal inputs give equal rows whatever the machine's load (see docs/planner.md)
     crashed, clean = tmp_path / "crashed", tmp_path / "clean"
     args = [
         "eval",
         "--scenario",
-        "HouseWorld1,Overcooked",
+        "HouseWorld1,Wall",
         "--cases",
         "0:4",
         "--workers",
@@ -199,7 +201,7 @@ def test_the_shipped_replay_directory_replays(tmp_path):
     assert len(found) == 8
     for row in found:
         hint = "prompts changed? re-record with: python examples/record_replay.py"
-        assert "error" not in row, f"{row['case_id']} {row['method']}: {row.get('reason')} ({hint})"
+        assert "error" not in row, f"{row['case_id']} {row['method']}: {row['error']} ({hint})"
         case = dataset.get(row["case_id"])
         assert parse(row["final_stl"]) == parse(case.reference_stl)
         assert row["llm_calls"] == (1 if row["method"] == "translate" else 2)

@@ -116,9 +116,39 @@ def test_read_task() -> None:
     assert ("H", 0) in by and ("H", 1) in by and ("K", None) in by
     assert reading.avoid == {"D", "L"}
     assert reading.unlock == {"D": {"K"}}
-    assert reading.blocked(set()) == {"D", "L"}
-    assert reading.blocked({"K"}) == {"L"}
+    assert reading.blocked([]) == {"D", "L"}
+    assert reading.blocked(["K"]) == {"L"}
     assert len(reading.conjuncts) == 4
+
+
+def test_read_task_lifts_an_avoidance_when_the_right_side_starts() -> None:
+    # HouseWorld task 8: blue rooms are avoided until the stay in Bedroom begins, not until
+    # the Kitchen that comes after it
+    f = parse("F (enter(K) & ((!enter(L) & !enter(E)) U (G[0,10] enter(B) & F enter(K))))")
+    reading = read_task(f, 1)
+    assert reading.unlock == {"L": {"B"}, "E": {"B"}}
+    assert reading.blocked([]) == set()  # armed by entering K
+    assert reading.blocked(["K"]) == {"L", "E"}
+    assert reading.blocked(["K", "B"]) == set()
+
+
+def test_read_task_hub_rearms_and_final_region() -> None:
+    # every room after the hub H; entering a room puts the others off limits until H again;
+    # finally in E and never again anywhere else
+    f = parse(
+        "(!(enter(A) | enter(E)) U enter(H)) & G (enter(A) -> (!enter(E) U enter(H))) & "
+        "F enter(A) & F (enter(E) & G !(enter(A) | enter(H)))"
+    )
+    reading = read_task(f, 1)
+    assert reading.rearm == {"E": {"A"}, "A": {"E"}, "H": {"E"}}
+    assert reading.blocked([]) == {"A", "E"}
+    assert reading.blocked(["H"]) == set()
+    assert reading.blocked(["H", "A"]) == {"E"}  # A re-arms E's avoidance
+    assert reading.blocked(["H", "A", "H"]) == set()
+    assert reading.blocked(["H", "A", "H", "E"]) == {"A", "H"}  # kept out for good after E
+    by = {t.region: t for t in reading.targets}
+    assert by["E"].last and by["E"].closing and not by["E"].terminal
+    assert not by["A"].last and "H" not in reading.from_start  # H is only avoided after E
 
 
 def test_keep_mask_bounds_the_error() -> None:
