@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -24,7 +25,7 @@ from planners.planning.nlp import (
 )
 from planners.planning.roadmap import Roadmap
 from planners.planning.spec import read_task
-from planners.planning.verify import keep_mask
+from planners.planning.verify import keep_mask, retimed
 from planners.stl import parse
 
 coord = st.floats(-3.0, 5.0, allow_nan=False)
@@ -213,3 +214,20 @@ def test_conjunct_values_match_the_public_robustness() -> None:
     parts = conjuncts(f)
     fast = seeding.conjunct_values(f, parts, traj, regions)
     assert fast == [robustness(c, traj, regions) for c in parts]
+
+
+def test_retimed_slows_every_robot_alike() -> None:
+    fast = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 1.0], [4.0, 0.0, 2.0], [4.0, 1.0, 3.0]])
+    calm = np.array([[0.0, 2.0, 0.0], [2.0, 2.0, 3.0]])
+    slow = retimed([fast, calm], vmax=1.0)
+    assert slow is not None and len(slow[0]) == len(slow[1])
+    for w in slow:
+        speeds = np.hypot(*np.diff(w[:, :2], axis=0).T) / np.diff(w[:, 2])
+        assert speeds.max() <= 1.0 + 1e-9
+    # the same paths, and the same relative positions at matching moments
+    t_old = np.unique(np.concatenate([fast[:, 2], calm[:, 2]]))
+    for old, new in zip((fast, calm), slow, strict=True):
+        assert np.allclose(np.interp(t_old, old[:, 2], old[:, 0]), new[:, 0])
+        assert np.allclose(np.interp(t_old, old[:, 2], old[:, 1]), new[:, 1])
+    assert slow[0][-1, 2] == pytest.approx(5.0 / 0.999)  # 5 m at just under vmax
+    assert retimed([calm], vmax=1.0) is None  # nothing too fast: nothing to do
