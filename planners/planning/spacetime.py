@@ -136,10 +136,13 @@ def _plan_one(
     path: list[tuple[int, tuple[int, int]]] = [(0, cur)]
     anchors: list[int] = []  # grid steps at which a target is reached (kept by shortcuts)
     legs: list[tuple[np.ndarray, int, bool]] = []
-    for ti in state:
+    for k, ti in enumerate(state):
         tgt = b.targets[ti]
-        box = b.shallow[tgt.region] if tgt.terminal else b.inner[tgt.region]
-        legs.append((grid.box_cells(box), tgt.dwell, tgt.earliest))
+        # a robot stays where its plan ends: with no goal after it, the last visit is a
+        # final stay too (parked shallow, far side: room for the robots coming after)
+        final = tgt.terminal or (p.goals is None and k == len(state) - 1)
+        box = b.shallow[tgt.region] if final else b.inner[tgt.region]
+        legs.append((grid.box_cells(box), math.inf if final else tgt.dwell, tgt.earliest))
     if p.goals is not None:
         goal_cell = np.zeros(grid.shape, bool)
         goal_cell[grid.cell(p.goals[agent])] = True
