@@ -268,3 +268,25 @@ def test_bounded_always_window_is_not_vacuous() -> None:
     t = np.linspace(3.0, 5.0, 201)
     x, y = np.interp(t, w[:, 2], w[:, 0]), np.interp(t, w[:, 2], w[:, 1])
     assert np.all((x > C[0]) & (x < C[1]) & (y > C[2]) & (y < C[3]))
+
+
+def test_hub_between_every_two_rooms() -> None:
+    # Each room after the hub H, the others off limits until H again, E last and then no
+    # room at all: the search reaches it only through bridge expansions (H alone never
+    # scores better) and avoidances re-armed by each room.
+    rooms = {"A": [0.5, 2.0, 0.5, 2.0], "B": [8.0, 9.5, 0.5, 2.0], "E": [8.0, 9.5, 8.0, 9.5]}
+    hub = {"H": [4.0, 6.0, 4.0, 6.0]}
+    others = {n: [m for m in rooms if m != n] for n in rooms}
+    parts = ["F enter(A)", "F enter(B)", "F enter(E)", "(!(enter(A) | enter(B)) U enter(H))"]
+    for n, rest in others.items():
+        away = "(" + " | ".join(f"enter({m})" for m in rest) + ")"
+        wait = f"(!{away} U enter(H))"
+        parts.append(f"G (enter({n}) -> {f'(G !{away} | {wait})' if n == 'E' else wait})")
+    parts.append("F (enter(E) & G !(enter(A) | enter(B) | enter(H)))")
+    p = PlanningProblem(
+        " & ".join(parts), {**rooms, **hub}, [(5.0, 8.5)], workspace=WS, vmax=2.0, horizon=60
+    )
+    r = solve(p)
+    assert r.mechanism == "search"  # the seed itself verifies: no NLP needed
+    order = [first_time_inside(r.waypoints[0], rooms[n]) for n in ("A", "B", "E")]
+    assert sorted(order)[-1] == order[-1]  # E is the last room
