@@ -4,8 +4,9 @@ The NLP optimises the whole formula; the discrete search that seeds it only
 needs a coarse reading: which regions must be *visited* (atoms that appear
 with positive polarity), for how long (``G[c,d]`` under the visit), within
 which absolute window (a top-level ``F[a,b]``), which regions must be
-*avoided* (negative polarity), and which avoidance is lifted once another
-region was visited (``!enter(door) U enter(key)``). The reading may be
+*avoided* (negative polarity), from when (the start, or each entry of some
+region) and until which other region is visited (``!enter(door) U
+enter(key)``), and which visit must come last. The reading may be
 incomplete or loose: every candidate plan is judged by exact robustness, so a
 wrong guess costs search time, never a wrong answer.
 """
@@ -63,7 +64,8 @@ class TaskReading:
     targets: list[Target]
     avoid: set[str] = field(default_factory=set)  # regions with negative polarity
     unlock: dict[str, set[str]] = field(default_factory=dict)  # region -> regions lifting it
-    # region -> regions whose entry puts its avoidance back (G (enter(a) -> (!r U enter(b))))
+    # region -> regions whose every entry puts its avoidance in force (again): the premise
+    # of G (enter(a) -> (!r U enter(b))), the witness region a of F (enter(a) & G !r)
     rearm: dict[str, set[str]] = field(default_factory=dict)
     # avoidances in force from t = 0 (the others start with a region of ``rearm``:
     # "F (enter(x) & G !y)" keeps y out only once x is entered)
