@@ -151,6 +151,9 @@ class _Run:
         self.rng = np.random.default_rng(planner.seed)
         self.iterations = 0
         self.nlp_solves = 0
+        # seconds the last NLP level took (building its solver included): a level is not
+        # started when less time is left, since a build cannot be interrupted
+        self.level_cost = 0.0
         self.best: tuple[Verification, list[np.ndarray], str] | None = None
         self.stats: dict[str, Any] = {"seeds": [], "nlp": []}
         p = problem
@@ -399,8 +402,11 @@ class _Run:
         ubx[:-1] = np.minimum(ubx[:-1], flat0 + delta)
         n_faces = min(self.opt.faces_per_segment, obstacles.shape[0])
         for level, mult in enumerate(levels):
-            if self.left() <= 0:
+            if self.left() <= self.level_cost:
+                self.stats.setdefault("nlp_skipped", 0)
+                self.stats["nlp_skipped"] += 1
                 return None
+            started = time.perf_counter()
             k = mult / self.cap
             nlp = cached_nlp(
                 p.formula,
@@ -439,6 +445,8 @@ class _Run:
             except RuntimeError as exc:  # IPOPT refusing the point: record, move on
                 self.stats["nlp"].append({"source": source, "error": str(exc)[-200:]})
                 return None
+            finally:
+                self.level_cost = time.perf_counter() - started
             self.nlp_solves += 1
             self.iterations += out.iterations
             plans = [np.column_stack([P, times]) for P in out.positions]
