@@ -1,0 +1,56 @@
+"""The README's code and the short examples run as written."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from autotamp_envs import dataset
+from planners.stl import parse, to_preorder
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def python_blocks(path: Path) -> list[str]:
+    return re.findall(r"```python\n(.*?)```", path.read_text(), flags=re.S)
+
+
+def test_readme_python_blocks_run(capsys) -> None:
+    blocks = python_blocks(ROOT / "README.md")
+    assert len(blocks) >= 3
+    namespace: dict = {}
+    for block in blocks:  # later blocks build on earlier ones, as a reader runs them
+        exec(compile(block, "README.md", "exec"), namespace)
+    out = capsys.readouterr().out
+    assert "unknown region 'room13'" in out  # the syntax checker's message, as promised
+
+
+def run_example(*args: str) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "SDL_VIDEODRIVER": "dummy"}
+    env.pop("ANTHROPIC_API_KEY", None)
+    return subprocess.run(
+        [sys.executable, *args], capture_output=True, text=True, timeout=300, env=env, cwd=ROOT
+    )
+
+
+@pytest.mark.parametrize("script", ["stl_basics.py", "random_velocity_policy.py"])
+def test_offline_examples_run(script: str) -> None:
+    proc = run_example(f"examples/{script}")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.stdout.strip()
+
+
+def test_autotamp_example_with_scripted_answers(tmp_path: Path) -> None:
+    case = dataset.load("HouseWorld2")[0]
+    stl = f"STL: {to_preorder(parse(case.reference_stl))}"
+    answers = tmp_path / "answers.json"
+    answers.write_text(json.dumps([stl, f"Verdict: correct\n{stl}"]))
+    proc = run_example("examples/autotamp_agent.py", "--llm", f"scripted:{answers}")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "success=True" in proc.stdout and "LLM calls: 2" in proc.stdout
