@@ -31,6 +31,16 @@ def test_readme_python_blocks_run(capsys) -> None:
     assert "unknown region 'room13'" in out  # the syntax checker's message, as promised
 
 
+@pytest.mark.parametrize(
+    "doc", sorted(p.name for p in (ROOT / "docs").glob("*.md") if python_blocks(p))
+)
+def test_docs_python_blocks_run(doc: str) -> None:
+    if doc == "agents.md" and not os.environ.get("ANTHROPIC_API_KEY"):
+        pytest.skip("needs a real API key: the block calls Anthropic's API")
+    for block in python_blocks(ROOT / "docs" / doc):
+        exec(compile(block, doc, "exec"), {})
+
+
 def run_example(*args: str) -> subprocess.CompletedProcess:
     env = {**os.environ, "PYTHONPATH": str(ROOT), "SDL_VIDEODRIVER": "dummy"}
     env.pop("ANTHROPIC_API_KEY", None)
