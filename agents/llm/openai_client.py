@@ -19,6 +19,7 @@ import time
 import urllib.error
 import urllib.request
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 from agents.llm.base import (
     Completion,
@@ -93,17 +94,7 @@ class OpenAICompatibleClient:
             text = data["choices"][0]["message"]["content"] or ""
         except (KeyError, IndexError, TypeError):
             raise LLMError(f"malformed chat-completions response: {str(data)[:200]}") from None
-        usage = data.get("usage") or {}
-        n_in = int(usage.get("prompt_tokens", 0))
-        n_out = int(usage.get("completion_tokens", 0))
-        return Completion(
-            text=text,
-            input_tokens=n_in,
-            output_tokens=n_out,
-            model=data.get("model") or self.model,
-            latency_s=latency,
-            cost_usd=cost_usd(self.model, n_in, n_out, self._prices),
-        )
+        return self._reply(Completion, data, text, latency)
 
     def score(self, prompt: str, continuations: Sequence[str]) -> Scores:
         """Sum of the token log-probabilities of each continuation after ``prompt``."""
@@ -132,17 +123,24 @@ class OpenAICompatibleClient:
             self.can_score = False
             raise
         latency = time.perf_counter() - start
+        text = scores_text(request.continuations, logprobs)
+        return self._reply(Scores, data, text, latency, logprobs=tuple(logprobs))
+
+    def _reply(
+        self, kind: type[Completion], data: dict, text: str, latency: float, **extra: Any
+    ) -> Completion:
+        """The answer with its token counts and cost, from the server's ``usage``."""
         usage = data.get("usage") or {}
         n_in = int(usage.get("prompt_tokens", 0))
         n_out = int(usage.get("completion_tokens", 0))
-        return Scores(
-            text=scores_text(request.continuations, logprobs),
+        return kind(
+            text=text,
             input_tokens=n_in,
             output_tokens=n_out,
             model=data.get("model") or self.model,
             latency_s=latency,
             cost_usd=cost_usd(self.model, n_in, n_out, self._prices),
-            logprobs=tuple(logprobs),
+            **extra,
         )
 
     def _post(self, path: str, body: dict) -> dict:

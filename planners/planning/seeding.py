@@ -461,21 +461,9 @@ def beam_search(
         children: list[Candidate] = []
         for cand in frontier:
             fresh = [c for c in _expansions(cand.state, targets, n) if c not in seen]
-            cap = len(targets) + 1
             bridged = [
                 c
-                for b in bridges
-                for one, then in (
-                    *(
-                        (s, {"exclude": b})
-                        for s in _expansions(cand.state, targets, n, only=b, cap=cap)
-                    ),
-                    *(
-                        (s, {"only": b, "cap": cap})
-                        for s in _expansions(cand.state, targets, n, exclude=b)
-                    ),
-                )
-                for c in _expansions(one, targets, n, **then)
+                for c in _bridged(cand.state, targets, n, bridges)
                 if c not in seen and c not in fresh
             ]
             # evaluate the children whose new leg is shortest first (greedy order)
@@ -506,6 +494,18 @@ def beam_search(
         frontier += orderly[: max(1, width // 2)]
     if found == 0 and best is not None:
         yield best
+
+
+def _bridged(state: State, targets: list[Target], n: int, bridges: list[int]) -> Iterator[State]:
+    """States with two more visits: a bridge then another target, or a target then a bridge.
+
+    A bridge may be visited once more than there are targets (a hub between every two)."""
+    cap = len(targets) + 1
+    for b in bridges:
+        for one in _expansions(state, targets, n, only=b, cap=cap):
+            yield from _expansions(one, targets, n, exclude=b)
+        for one in _expansions(state, targets, n, exclude=b):
+            yield from _expansions(one, targets, n, only=b, cap=cap)
 
 
 def _expansions(

@@ -247,7 +247,7 @@ def retimed(plans: list[np.ndarray], vmax: float) -> list[np.ndarray] | None:
     times = np.unique(np.concatenate([w[:, 2] for w in plans]))
     if times.size < 2:
         return None
-    pos = [np.column_stack([np.interp(times, w[:, 2], w[:, c]) for c in (0, 1)]) for w in plans]
+    pos = [interpolate(w, times) for w in plans]
     steps = np.max([np.hypot(*np.diff(q, axis=0).T) for q in pos], axis=0)
     dt = np.diff(times)
     slow = np.maximum(dt, steps / (vmax * (1.0 - 1e-3)))
