@@ -93,6 +93,9 @@ class Agent:
     """Base class of every method; subclasses implement :meth:`plan`."""
 
     method: ClassVar[str] = ""
+    #: The family and the row label of the method in the tables (the paper's wording).
+    family: ClassVar[str] = "Other"
+    label: ClassVar[str] = ""
     needs_llm: ClassVar[bool] = True
     multi_agent: ClassVar[bool] = True
     needs_reference: ClassVar[bool] = False

@@ -101,9 +101,9 @@ def _report(args: argparse.Namespace) -> int:
 
 
 def _dataset(args: argparse.Namespace) -> int:
-    from autotamp_envs import dataset
+    from agents.dataset_command import main as dataset_main
 
-    return int(dataset.main(args.args) or 0)
+    return int(dataset_main(args.args) or 0)
 
 
 def _usage(parser: argparse.ArgumentParser) -> int:
@@ -124,9 +124,9 @@ def _bench(args: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ["dataset"]:  # its own options, e.g. --case ID, go straight through
-        from autotamp_envs import dataset
+        from agents.dataset_command import main as dataset_main
 
-        return int(dataset.main(argv[1:]) or 0)
+        return int(dataset_main(argv[1:]) or 0)
     parser = build_parser()
     args = parser.parse_args(argv)
     if not hasattr(args, "run"):

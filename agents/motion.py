@@ -20,6 +20,8 @@ MAX_REPROMPTS = 5
 
 class EndToEnd(Agent):
     method: ClassVar[str] = "end2end"
+    family: ClassVar[str] = "LLMs as Motion Planners"
+    label: ClassVar[str] = "End-to-end Motion Planning"
     attempts: ClassVar[int] = MAX_REPROMPTS + 1
 
     def reset(self, context) -> None:

@@ -16,6 +16,8 @@ from planners.stl import as_formula, to_infix
 
 class Oracle(Agent):
     method: ClassVar[str] = "oracle"
+    family: ClassVar[str] = "Planner upper bound"
+    label: ClassVar[str] = "Oracle (reference STL)"
     needs_llm: ClassVar[bool] = False
     needs_reference: ClassVar[bool] = True
 

@@ -61,6 +61,8 @@ class Route:
 class TaskPlanner(Agent):
     """Shared machinery: plan a region sequence for one robot, leg by leg."""
 
+    family: ClassVar[str] = "LLMs as Task Planners"
+
     def leg(self, route: Route, agent: int, region: str, *, last: bool) -> PlanResult | None:
         ctx = self.context
         limit = ctx.time_limit if ctx.time_limit is not None else ctx.horizon
@@ -111,6 +113,7 @@ class TaskPlanner(Agent):
 
 class TaskNaive(TaskPlanner):
     method: ClassVar[str] = "task_naive"
+    label: ClassVar[str] = "Task Planning (naive)"
 
     def plan(self, text: str) -> dict[str, np.ndarray]:
         answer = self.chat.ask(fill("task_plan", environment=text), stage="plan")
@@ -122,6 +125,7 @@ class TaskNaive(TaskPlanner):
 
 class TaskFeedback(TaskPlanner):
     method: ClassVar[str] = "task_feedback"
+    label: ClassVar[str] = "Task Planning (feedback)"
     multi_agent: ClassVar[bool] = False
 
     def plan(self, text: str) -> dict[str, np.ndarray]:
@@ -146,6 +150,7 @@ class TaskFeedback(TaskPlanner):
 
 class SayCan(TaskPlanner):
     method: ClassVar[str] = "saycan"
+    label: ClassVar[str] = "SayCan"
     multi_agent: ClassVar[bool] = False
 
     def __init__(self, llm: LLMClient | None = None, *, scoring: str = "auto", **options: Any):

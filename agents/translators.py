@@ -21,6 +21,8 @@ from planners.stl import Formula, check_syntax, substitute, to_infix, to_preorde
 
 class Translate(Agent):
     method: ClassVar[str] = "translate"
+    family: ClassVar[str] = "LLMs as Translators"
+    label: ClassVar[str] = "No Corrections"
     syntax_rounds: ClassVar[int] = 0
     semantic_rounds: ClassVar[int] = 0
 
@@ -80,11 +82,13 @@ class Translate(Agent):
 
 class TranslateSyntax(Translate):
     method = "translate_syntax"
+    label = "Syntax"
     syntax_rounds = 5
 
 
 class AutoTAMP(Translate):
     method = "autotamp"
+    label = "Syntax + Semantics (AutoTAMP)"
     syntax_rounds = 5
     semantic_rounds = 3
 
@@ -98,6 +102,7 @@ class NL2TL(AutoTAMP):
     """
 
     method = "nl2tl"
+    label = "NL2TL + Syntax + Semantics"
 
     def first_formula(self, text: str) -> Formula | None:
         answer = self.chat.ask(fill("nl2tl_lift", environment=text), stage="lift")

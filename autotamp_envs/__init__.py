@@ -2,57 +2,37 @@
 
 >>> import gymnasium as gym, autotamp_envs
 >>> env = gym.make("autotamp/HouseWorld1-v0")            # one robot: Gymnasium
->>> par = autotamp_envs.parallel_env("Wall", instance=1)  # any of the six: PettingZoo
+>>> par = autotamp_envs.parallel_env("Wall", instance=1)  # any scenario: PettingZoo
 
-Importing this package registers ``autotamp/<Name>-v0`` with Gymnasium (the
-single-robot scenarios) and with PettingZoo's registry (all six, parallel
-form). Gymnasium 1.x has no plugin entry points, so the import is what
-registers; ``gym.make("autotamp_envs:autotamp/HouseWorld1-v0")`` imports it
-for you.
+Importing this package registers the built-in scenarios (:mod:`autotamp_envs.scenarios`):
+each gets ``autotamp/<Name>-v0`` with PettingZoo's registry (parallel and AEC
+forms) and, with one robot, with Gymnasium. A scenario of your own becomes an
+environment, a dataset group and an eval scenario the same way:
+``autotamp_envs.register_scenario(MyScenario)`` (docs/architecture.md).
+Gymnasium 1.x has no plugin entry points, so the import is what registers;
+``gym.make("autotamp_envs:autotamp/HouseWorld1-v0")`` imports it for you.
 """
 
 from __future__ import annotations
 
-from functools import cache
-from importlib import import_module
 from typing import Any
 
-import gymnasium
-
+import autotamp_envs.scenarios  # noqa: F401 (registers the built-in scenarios)
 from autotamp_envs.env import AutoTAMPEnv, AutoTAMPParallelEnv
+from autotamp_envs.registry import (
+    env_id,
+    get_scenario,
+    register_scenario,
+    scenario_class,
+    scenario_names,
+    single_agent_names,
+    unregister_scenario,
+)
 from autotamp_envs.scenario import Instance, Obstacle, Region, Scenario, Task
-
-#: The one table of scenarios: name -> "module:Class" (imported lazily).
-SCENARIOS: dict[str, str] = {
-    "HouseWorld1": "autotamp_envs.scenarios.houseworld:HouseWorld1",
-    "HouseWorld2": "autotamp_envs.scenarios.houseworld:HouseWorld2",
-    "ChipsChallenge": "autotamp_envs.scenarios.chips:ChipsChallenge",
-    "Overcooked": "autotamp_envs.scenarios.overcooked:Overcooked",
-    "Rover": "autotamp_envs.scenarios.rover:Rover",
-    "Wall": "autotamp_envs.scenarios.wall:Wall",
-}
-#: Scenarios with one robot: these also get a Gymnasium id.
-SINGLE_AGENT: tuple[str, ...] = ("HouseWorld1", "HouseWorld2", "ChipsChallenge")
-NAMESPACE = "autotamp"
-VERSION = 0
-
-
-def env_id(name: str) -> str:
-    """``autotamp/<name>-v0``."""
-    return f"{NAMESPACE}/{name}-v{VERSION}"
-
-
-@cache
-def get_scenario(name: str) -> Scenario:
-    """The scenario object of a registered name (built once, shared: it is read-only)."""
-    if name not in SCENARIOS:
-        raise ValueError(f"unknown scenario {name!r}; scenarios: {', '.join(SCENARIOS)}")
-    module, cls = SCENARIOS[name].split(":")
-    return getattr(import_module(module), cls)()
 
 
 def parallel_env(name: str, **kwargs: Any) -> AutoTAMPParallelEnv:
-    """A PettingZoo ``ParallelEnv`` of any of the six scenarios.
+    """A PettingZoo ``ParallelEnv`` of any registered scenario.
 
     Keywords: ``instance`` (index or name, ``None`` = drawn per reset),
     ``control`` (``"waypoints"`` or ``"velocity"``), ``max_attempts``,
@@ -73,37 +53,7 @@ def _make_single(name: str, **kwargs: Any) -> AutoTAMPEnv:
     return AutoTAMPEnv(get_scenario(name), **kwargs)
 
 
-def register_envs() -> None:
-    """Register every id with Gymnasium and PettingZoo (done at import; idempotent)."""
-    for name in SINGLE_AGENT:
-        if env_id(name) not in gymnasium.registry:
-            gymnasium.register(
-                id=env_id(name), entry_point="autotamp_envs:_make_single", kwargs={"name": name}
-            )
-    try:
-        import pettingzoo
-        from pettingzoo.env_registry.registration import aec_registry, parallel_registry
-    except ImportError:  # pragma: no cover - older pettingzoo without a registry
-        return
-    for name in SCENARIOS:
-        if env_id(name) not in parallel_registry:
-            pettingzoo.register(
-                "parallel",
-                env_id(name),
-                entry_point="autotamp_envs:parallel_env",
-                kwargs={"name": name},
-            )
-        if env_id(name) not in aec_registry:
-            pettingzoo.register(
-                "aec", env_id(name), entry_point="autotamp_envs:aec_env", kwargs={"name": name}
-            )
-
-
-register_envs()
-
 __all__ = [
-    "SCENARIOS",
-    "SINGLE_AGENT",
     "AutoTAMPEnv",
     "AutoTAMPParallelEnv",
     "Instance",
@@ -115,5 +65,9 @@ __all__ = [
     "env_id",
     "get_scenario",
     "parallel_env",
-    "register_envs",
+    "register_scenario",
+    "scenario_class",
+    "scenario_names",
+    "single_agent_names",
+    "unregister_scenario",
 ]

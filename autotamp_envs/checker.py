@@ -20,6 +20,7 @@ import numpy as np
 from autotamp_envs.plans import bounds_violations, speed_violations
 from autotamp_envs.scenario import Scenario, Task
 from autotamp_envs.sim import Contact
+from autotamp_envs.text import num
 
 #: Obstacles/robots whose contacts are listed per agent before the rest are summarised.
 MAX_CONTACTS_LISTED = 5
@@ -27,10 +28,6 @@ MAX_CONTACTS_LISTED = 5
 
 def _f2(x: float) -> str:
     return f"{float(x):.2f}"
-
-
-def _g(x: float) -> str:
-    return f"{round(float(x), 3) + 0.0:g}"
 
 
 @dataclass
@@ -79,10 +76,12 @@ def plan_violations(scenario: Scenario, task: Task, plan: np.ndarray, vmax: floa
     if task.time_limit is not None:
         if end > task.time_limit + 1e-9:
             out.append(
-                f"exceeded time limit {_g(task.time_limit)} s: the plan ends at t={_f2(end)} s"
+                f"exceeded time limit {num(task.time_limit)} s: the plan ends at t={_f2(end)} s"
             )
     elif end > scenario.horizon + 1e-9:
-        out.append(f"the plan lasts {_f2(end)} s, longer than the {_g(scenario.horizon)} s allowed")
+        out.append(
+            f"the plan lasts {_f2(end)} s, longer than the {num(scenario.horizon)} s allowed"
+        )
     out += bounds_violations(plan, scenario.workspace)
     return out
 
@@ -99,7 +98,7 @@ def goal_violation(
         return []
     return [
         f"did not end at its goal ({_f2(goal[0])}, {_f2(goal[1])}): it ended at "
-        f"({_f2(x)}, {_f2(y)}), {_f2(d)} m away (tolerance {_g(scenario.goal_tolerance)} m)"
+        f"({_f2(x)}, {_f2(y)}), {_f2(d)} m away (tolerance {num(scenario.goal_tolerance)} m)"
     ]
 
 

@@ -1,8 +1,10 @@
 """Axis-aligned boxes and polylines: the only geometry the scenarios need.
 
 Every region and obstacle is a box ``(x_min, x_max, y_min, y_max)``; a point is
-``(x, y)``. Kept free of pymunk and of the scenarios so the checker, the text
-description and the renderer share one definition of "inside".
+``(x, y)``. The box itself, its validation and distances are the planner's
+(:mod:`planners.planning.geometry`), so the environments and the planner share
+one definition of "inside"; this module adds what only the scenarios use.
+Kept free of pymunk and of the scenarios.
 """
 
 from __future__ import annotations
@@ -10,33 +12,31 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
-Box = tuple[float, float, float, float]
-Point = tuple[float, float]
+from planners.planning.geometry import Box, Point, as_box, distance_to_box, shrink_box
 
-
-def as_box(raw: Sequence[float]) -> Box:
-    """A validated box from four numbers (raises ``ValueError`` naming the problem)."""
-    if len(raw) != 4:
-        raise ValueError(f"a box needs 4 numbers [x_min, x_max, y_min, y_max], got {list(raw)}")
-    x0, x1, y0, y1 = (float(v) for v in raw)
-    if not all(math.isfinite(v) for v in (x0, x1, y0, y1)) or x0 > x1 or y0 > y1:
-        raise ValueError(f"not a box [x_min, x_max, y_min, y_max]: {list(raw)}")
-    return (x0, x1, y0, y1)
+__all__ = [
+    "Box",
+    "Point",
+    "as_box",
+    "boxes_overlap",
+    "center",
+    "contains",
+    "distance_to_box",
+    "edge_distance",
+    "polyline_length",
+    "shortest_visit_path",
+    "shrink_box",
+    "timed_polyline",
+    "timed_route",
+]
 
 
 def center(box: Box) -> Point:
     return ((box[0] + box[1]) / 2.0, (box[2] + box[3]) / 2.0)
-
-
-def shrink(box: Box, margin: float) -> Box:
-    """The box moved in by ``margin`` on every side (collapsed to its centre if too small)."""
-    _cx, _cy = center(box)
-    mx = min(margin, (box[1] - box[0]) / 2.0)
-    my = min(margin, (box[3] - box[2]) / 2.0)
-    return (box[0] + mx, box[1] - mx, box[2] + my, box[3] - my)
 
 
 def contains(box: Box, points: np.ndarray, margin: float = 0.0) -> np.ndarray:
@@ -50,11 +50,12 @@ def contains(box: Box, points: np.ndarray, margin: float = 0.0) -> np.ndarray:
     )
 
 
-def distance_to_box(box: Box, point: Sequence[float]) -> float:
-    """Euclidean distance from a point to a box (0 inside)."""
-    dx = max(box[0] - point[0], 0.0, point[0] - box[1])
-    dy = max(box[2] - point[1], 0.0, point[1] - box[3])
-    return math.hypot(dx, dy)
+def edge_distance(box: Box, point: Sequence[float]) -> float:
+    """Distance from a point to the boundary of a box, from inside or outside."""
+    outside = distance_to_box(box, point)
+    if outside > 0:
+        return outside
+    return min(point[0] - box[0], box[1] - point[0], point[1] - box[2], box[3] - point[1])
 
 
 def boxes_overlap(a: Box, b: Box) -> bool:
@@ -89,6 +90,23 @@ def timed_polyline(
     for a, b in itertools.pairwise(pts):
         t += math.hypot(b[0] - a[0], b[1] - a[1]) / speed
         rows.append((b[0], b[1], t))
+    return np.array(rows, dtype=float)
+
+
+def timed_route(
+    start: Sequence[float], items: Sequence[Any], end: Sequence[float] | None, speed: float
+) -> np.ndarray:
+    """Waypoints along ``start``, ``items`` (points, or ``("wait", s)`` to stay put for s
+    seconds) and ``end``, moving at ``speed``."""
+    rows = [(float(start[0]), float(start[1]), 0.0)]
+    for item in [*items, *([] if end is None else [end])]:
+        x, y, t = rows[-1]
+        if isinstance(item, tuple) and item and item[0] == "wait":
+            rows.append((x, y, t + float(item[1])))
+            continue
+        d = math.hypot(item[0] - x, item[1] - y)
+        if d > 1e-9:
+            rows.append((float(item[0]), float(item[1]), t + d / speed))
     return np.array(rows, dtype=float)
 
 

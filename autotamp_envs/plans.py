@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from autotamp_envs.geometry import Box, Point
+from autotamp_envs.text import num
 
 #: Most waypoints accepted per robot and attempt (rows given; an implicit start is extra).
 MAX_WAYPOINTS = 64
@@ -35,10 +36,6 @@ class PlanError(ValueError):
         self.agent = agent
         self.reason = reason
         super().__init__(f"{agent}: {reason}")
-
-
-def _fmt(x: float) -> str:
-    return f"{round(float(x), 3) + 0.0:g}"
 
 
 def read_plan(
@@ -68,22 +65,22 @@ def read_plan(
             agent, f"waypoint {row + 1} has a non-finite {'xyt'[col]} ({arr[row, col]})"
         )
     if arr[0, 2] < 0:
-        raise PlanError(agent, f"the first waypoint has t={_fmt(arr[0, 2])}; times start at 0")
+        raise PlanError(agent, f"the first waypoint has t={num(arr[0, 2])}; times start at 0")
     if arr[0, 2] > 0:
         arr = np.vstack([[start[0], start[1], 0.0], arr])
     elif math.hypot(arr[0, 0] - start[0], arr[0, 1] - start[1]) > START_TOLERANCE:
         raise PlanError(
             agent,
-            f"the first waypoint ({_fmt(arr[0, 0])}, {_fmt(arr[0, 1])}) at t=0 is not "
-            f"the start ({_fmt(start[0])}, {_fmt(start[1])})",
+            f"the first waypoint ({num(arr[0, 0])}, {num(arr[0, 1])}) at t=0 is not "
+            f"the start ({num(start[0])}, {num(start[1])})",
         )
     steps = np.diff(arr[:, 2])
     if np.any(steps <= 0):
         k = int(np.argmax(steps <= 0)) + 1
         raise PlanError(
             agent,
-            f"times must increase: waypoint {k + 1} has t={_fmt(arr[k, 2])}, "
-            f"not after waypoint {k} (t={_fmt(arr[k - 1, 2])})",
+            f"times must increase: waypoint {k + 1} has t={num(arr[k, 2])}, "
+            f"not after waypoint {k} (t={num(arr[k - 1, 2])})",
         )
     return arr
 
@@ -94,8 +91,8 @@ def speed_violations(plan: np.ndarray, vmax: float, limit: int = 3) -> list[str]
     speeds = np.hypot(d[:, 0], d[:, 1]) / d[:, 2]
     fast = np.flatnonzero(speeds > vmax * (1 + SPEED_TOLERANCE))
     out = [
-        f"moved too fast: waypoints {k + 1} to {k + 2} (t={_fmt(plan[k, 2])} to "
-        f"{_fmt(plan[k + 1, 2])} s) need {speeds[k]:.2f} m/s, above vmax {_fmt(vmax)} m/s"
+        f"moved too fast: waypoints {k + 1} to {k + 2} (t={num(plan[k, 2])} to "
+        f"{num(plan[k + 1, 2])} s) need {speeds[k]:.2f} m/s, above vmax {num(vmax)} m/s"
         for k in fast[:limit]
     ]
     if len(fast) > limit:
@@ -110,8 +107,8 @@ def bounds_violations(plan: np.ndarray, workspace: Box, limit: int = 3) -> list[
         (plan[:, 0] < x0) | (plan[:, 0] > x1) | (plan[:, 1] < y0) | (plan[:, 1] > y1)
     )
     out = [
-        f"waypoint {k + 1} ({_fmt(plan[k, 0])}, {_fmt(plan[k, 1])}) is outside the workspace "
-        f"x in [{_fmt(x0)}, {_fmt(x1)}], y in [{_fmt(y0)}, {_fmt(y1)}]"
+        f"waypoint {k + 1} ({num(plan[k, 0])}, {num(plan[k, 1])}) is outside the workspace "
+        f"x in [{num(x0)}, {num(x1)}], y in [{num(y0)}, {num(y1)}]"
         for k in out_rows[:limit]
     ]
     if len(out_rows) > limit:

@@ -1,19 +1,25 @@
-"""What a scenario is: workspace, regions, obstacles, robots, limits, instances, default task.
+"""What a scenario is: workspace, regions, obstacles, robots, limits, instances and tasks.
 
 A scenario is data (``data/scenarios.json``: the facts from the paper's code,
 ``data/suite.json``: this project's choices and the instances designed here)
-plus a small subclass of :class:`Scenario` that turns that data into
-:class:`Instance` objects, draws starts, and writes the default task. All the
-machinery (simulation, checker, text, rendering) works on these objects only.
+plus a small subclass of :class:`Scenario` that owns every fact about it: its
+instances, its task formulas, its instruction files, its start draws and its
+time-limit rule. All the machinery (simulation, checker, text, rendering, the
+dataset build) works on these objects only; :func:`autotamp_envs.register_scenario`
+makes a subclass an environment, a dataset group and an eval scenario.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import os
+import re
+import zlib
 from dataclasses import dataclass, field
-from functools import cache
+from functools import cache, cached_property
 from importlib import resources
+from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
@@ -113,15 +119,17 @@ def _round2(p: Point) -> Point:
 class Scenario:
     """Base class: subclasses set the class attributes and fill the hooks.
 
-    Hooks: :meth:`build_instances` (data -> instances), :meth:`default_spec`
-    (instruction and reference STL of the default task), and optionally
-    :meth:`sample_starts`, :meth:`sample_goals`, :meth:`reference_plan`.
+    Hooks: :meth:`build_instances` (data -> instances) and :meth:`task_formula`
+    (the reference STL of each task); optionally :meth:`data`,
+    :meth:`instructions`, :meth:`sample_starts`, :meth:`sample_goals`,
+    :meth:`draw_case` and :meth:`reference_plan` / :meth:`case_reference_plan`.
+    The default task of an episode reset without a dataset case is task 1.
     """
 
     #: Registry name (``HouseWorld1`` ...), also the id ``autotamp/<name>-v0``.
     name: ClassVar[str]
-    #: Key of the scenario in ``scenarios.json`` and ``suite.json``.
-    data_key: ClassVar[str]
+    #: Key of the scenario in ``scenarios.json`` and ``suite.json`` (default: ``name``).
+    data_key: ClassVar[str | None] = None
     n_agents: ClassVar[int]
     #: Whether plans must end by a hard time limit (HouseWorld2, multi-agent).
     hard_time_limit: ClassVar[bool] = True
@@ -129,10 +137,22 @@ class Scenario:
     start_jitter: ClassVar[float] = 0.1
     #: One line for the docs and the text observation.
     summary: ClassVar[str] = ""
+    #: What the tables print under the scenario's column ("Hard Time Constraint").
+    constraint: ClassVar[str] = ""
+    #: Dataset group: scenarios of one group share their cases (HouseWorld1 and 2).
+    dataset_group: ClassVar[str | None] = None
+    #: Instruction files: a folder of ``data/instructions``, or a path of your own.
+    instruction_dir: ClassVar[str | os.PathLike[str] | None] = None
+    #: Start (and goal) draws per paraphrase in the dataset.
+    draws: ClassVar[int] = 5
+    #: Part of every case's random seed, so that groups never share draws
+    #: (default: derived from the group's name).
+    seed_code: ClassVar[int | None] = None
+    #: Where the built cases are stored (default: the package's ``dataset.json``).
+    dataset_file: ClassVar[str | os.PathLike[str] | None] = None
 
     def __init__(self) -> None:
-        facts = load_data("scenarios.json")[self.data_key]
-        choices = load_data("suite.json")[self.data_key]
+        facts, choices = self.data()
         self.facts = facts
         self.choices = choices
         self.workspace: Box = as_box(facts["workspace"])
@@ -145,14 +165,43 @@ class Scenario:
         if not self.instances:
             raise ValueError(f"{self.name}: no instances")
 
+    @classmethod
+    def group(cls) -> str:
+        """The dataset group the scenario's cases are stored under."""
+        return cls.dataset_group or cls.name
+
+    @classmethod
+    def case_seed_code(cls) -> int:
+        """The group's part of every case seed (stable across machines and versions)."""
+        if cls.seed_code is not None:
+            return int(cls.seed_code)
+        return zlib.crc32(cls.group().encode("utf-8"))
+
     # --- hooks -------------------------------------------------------------
+
+    def data(self) -> tuple[dict[str, Any], dict[str, Any]]:
+        """``(facts, choices)``: the scenario's entries of ``scenarios.json`` and ``suite.json``.
+
+        ``facts`` needs ``workspace``; ``choices`` needs ``radius``. A scenario
+        defined outside the package returns its own dictionaries.
+        """
+        key = self.data_key or self.name
+        return load_data("scenarios.json")[key], load_data("suite.json")[key]
 
     def build_instances(self, facts: dict[str, Any], choices: dict[str, Any]) -> list[Instance]:
         raise NotImplementedError
 
-    def default_spec(self, instance: Instance) -> tuple[str, str]:
-        """``(instruction, formula)`` of the default task on this instance."""
+    def task_formula(self, instance: Instance, task: int) -> str:
+        """The reference STL (infix) of task ``task`` (from 1) on ``instance``."""
         raise NotImplementedError
+
+    def instructions(self) -> list[tuple[int, str, list[str]]]:
+        """``(task, base instruction, paraphrases)`` per task, from the instruction files.
+
+        Default: each ``taskNN.txt`` of :attr:`instruction_dir` is task NN; its
+        first paragraph is the base instruction, the others its paraphrases.
+        """
+        return [(k, p[0], p[1:]) for k, p in self.instruction_files()]
 
     def sample_starts(self, instance: Instance, rng: np.random.Generator) -> tuple[Point, ...]:
         """Nominal starts plus uniform jitter, rounded to 0.01 so the text shows them exactly."""
@@ -176,6 +225,13 @@ class Scenario:
         """End points the robots must finish at; none by default."""
         return None
 
+    def draw_case(
+        self, instance: int, task: int, paraphrase: int, draw: int, rng: np.random.Generator
+    ) -> tuple[tuple[Point, ...], tuple[Point | None, ...] | None]:
+        """Starts and end points of one dataset case, from the case's own random stream."""
+        inst = self.instances[instance]
+        return self.sample_starts(inst, rng), self.sample_goals(inst, rng)
+
     def reference_plan(
         self,
         instance: Instance,
@@ -183,7 +239,7 @@ class Scenario:
         goals: tuple[Point | None, ...] | None,
         speed: float,
     ) -> list[np.ndarray]:
-        """A correct plan of the default task at ``speed``: the instance's route data."""
+        """A correct plan of task 1 at ``speed``: the instance's route data."""
         if instance.route is None:
             raise NotImplementedError(f"{self.name}/{instance.name} has no reference route")
         delays = instance.delays or (0.0,) * self.n_agents
@@ -192,7 +248,63 @@ class Scenario:
             for start, via, delay in zip(starts, instance.route, delays, strict=True)
         ]
 
+    def case_reference_plan(
+        self,
+        instance: int,
+        task: int,
+        draw: int,
+        starts: tuple[Point, ...],
+        goals: tuple[Point | None, ...] | None,
+        speed: float,
+    ) -> tuple[list[np.ndarray], str] | None:
+        """A hand-made correct plan of a case at ``speed`` and what it is, where there is one.
+
+        The dataset build verifies it and keeps the shortest of it and the
+        planner's plan as the case's reference (its time limit comes from it).
+        """
+        inst = self.instances[instance]
+        if inst.route is None:
+            return None
+        return self.reference_plan(inst, starts, goals, speed), "the instance's reference route"
+
     # --- shared -------------------------------------------------------------
+
+    def instruction_folder(self) -> Any:
+        """The folder of the instruction files (a path or a package resource)."""
+        folder = self.instruction_dir
+        if folder is None:
+            raise ValueError(f"{self.name} has no instruction files (set instruction_dir)")
+        if isinstance(folder, str) and not os.path.isabs(folder):
+            return resources.files("autotamp_envs").joinpath("data", "instructions", folder)
+        return Path(folder)
+
+    def paragraphs(self, filename: str) -> list[str]:
+        """Blank-line separated paragraphs of one instruction file, each joined into one line."""
+        text = self.instruction_folder().joinpath(filename).read_text(encoding="utf-8")
+        out = []
+        for block in text.replace("\r\n", "\n").split("\n\n"):
+            line = " ".join(block.split())
+            if line:
+                out.append(line)
+        return out
+
+    def instruction_files(self) -> list[tuple[int, list[str]]]:
+        """``(task, paragraphs)`` of every ``taskNN.txt`` of the instruction folder, in order."""
+        names = sorted(
+            p.name for p in self.instruction_folder().iterdir() if _TASK_FILE.fullmatch(p.name)
+        )
+        return [(int(n[4:6]), self.paragraphs(n)) for n in names]
+
+    @cached_property
+    def _task_one(self) -> tuple[int, str, list[str]]:
+        for item in self.instructions():
+            if item[0] == 1:
+                return item
+        raise ValueError(f"{self.name} has no task 1 in its instructions")
+
+    def default_spec(self, instance: Instance) -> tuple[str, str]:
+        """``(instruction, formula)`` of the default task: task 1's base instruction and STL."""
+        return self._task_one[1], self.task_formula(instance, 1)
 
     def starts_clear(self, instance: Instance, starts: tuple[Point, ...]) -> bool:
         """No start touches an obstacle or another robot, all inside the workspace."""
@@ -222,17 +334,19 @@ class Scenario:
             )
         return idx
 
-    def derived_time_limit(
-        self,
-        instance: Instance,
-        starts: tuple[Point, ...],
-        goals: tuple[Point | None, ...] | None,
-    ) -> float:
-        """Duration of the reference plan at 0.8 vmax, rounded up to 0.01 s (paper, IV)."""
-        speed = LIMIT_SPEED_FRACTION * instance.vmax
-        plans = self.reference_plan(instance, starts, goals, speed)
-        duration = max(float(p[-1, 2]) for p in plans)
-        return math.ceil(duration * 100 - 1e-9) / 100
+    def time_limit(self, instance: Instance, reference_duration: float | None) -> float | None:
+        """The hard limit rule (paper, IV): the reference plan's duration at 0.8 vmax, rounded
+        up to 0.01 s, or the source's limit where that is larger; ``None`` without a hard limit.
+        """
+        if not self.hard_time_limit:
+            return None
+        source = instance.time_limit
+        if reference_duration is None:
+            if source is None:
+                raise ValueError(f"{self.name}/{instance.name}: no reference plan and no limit")
+            return float(source)
+        derived = math.ceil(reference_duration * 100 - 1e-9) / 100
+        return derived if source is None else max(derived, float(source))
 
     def time_limit_for(
         self,
@@ -240,12 +354,15 @@ class Scenario:
         starts: tuple[Point, ...],
         goals: tuple[Point | None, ...] | None,
     ) -> float | None:
-        """The hard limit: the source's where it gives one, else derived; ``None`` without."""
+        """The hard limit of task 1 from these starts (:meth:`time_limit` of its reference plan)."""
         if not self.hard_time_limit:
             return None
-        if instance.time_limit is not None:
-            return float(instance.time_limit)
-        return self.derived_time_limit(instance, starts, goals)
+        speed = LIMIT_SPEED_FRACTION * instance.vmax
+        try:
+            plans = self.reference_plan(instance, starts, goals, speed)
+        except NotImplementedError:
+            return self.time_limit(instance, None)
+        return self.time_limit(instance, max(float(p[-1, 2]) for p in plans))
 
     def default_task(self, instance: int, rng: np.random.Generator) -> Task:
         """The task of an episode reset without a dataset case: a start drawn from ``rng``."""
@@ -267,11 +384,20 @@ class Scenario:
         """Longest plan accepted: the hard limit, or the scenario's horizon without one."""
         return float(task.time_limit) if task.time_limit is not None else self.horizon
 
-    def planning_problem(self, formula: Any, task: Task) -> Any:
+    def planning_problem(
+        self,
+        formula: Any,
+        task: Task,
+        *,
+        vmax: float | None = None,
+        horizon: float | None = None,
+    ) -> Any:
         """A :class:`planners.PlanningProblem` for ``formula`` on this task's geometry.
 
         ``formula`` is what the method produced (a Formula or infix text), never
         taken from the task: the reference STL is the checker's, not the planner's.
+        ``vmax`` and ``horizon`` override the instance's and the task's (the
+        dataset build plans at 0.8 vmax with a long horizon).
         """
         from planners import PlanningProblem  # lazy: heavier than the envs need
 
@@ -287,12 +413,29 @@ class Scenario:
             goals=goals,
             workspace=list(self.workspace),
             radius=self.radius,
-            vmax=inst.vmax,
-            horizon=self.plan_horizon(task),
+            vmax=inst.vmax if vmax is None else vmax,
+            horizon=self.plan_horizon(task) if horizon is None else horizon,
         )
 
     def __repr__(self) -> str:
         return f"<{type(self).__name__} {self.name}: {len(self.instances)} instance(s)>"
+
+
+_TASK_FILE = re.compile(r"task\d\d\.txt")
+
+
+def numbered(instance: Instance, prefix: str) -> list[str]:
+    """Region names ``<prefix><number>`` of an instance, by number (``key1, key2, ..., key10``)."""
+    names = [r.name for r in instance.regions if re.fullmatch(re.escape(prefix) + r"\d+", r.name)]
+    return sorted(names, key=lambda n: int(n[len(prefix) :]))
+
+
+def any_of(names: list[str] | tuple[str, ...]) -> str:
+    """``enter(a)`` for one name, ``(enter(a) | enter(b) | ...)`` for several."""
+    names = list(names)
+    if len(names) == 1:
+        return f"enter({names[0]})"
+    return "(" + " | ".join(f"enter({n})" for n in names) + ")"
 
 
 def regions_from(raw: list[dict[str, Any]]) -> tuple[Region, ...]:

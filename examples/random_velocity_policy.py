@@ -19,7 +19,7 @@ import autotamp_envs
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--scenario", default="Rover", choices=list(autotamp_envs.SCENARIOS))
+    parser.add_argument("--scenario", default="Rover", choices=list(autotamp_envs.scenario_names()))
     parser.add_argument("--episodes", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)

@@ -6,15 +6,20 @@
 'solved'
 """
 
-from planners.planning import (
-    STATUSES,
-    PlannerOptions,
-    PlanningProblem,
-    PlanResult,
-    STLPlanner,
-    Verification,
-    verify,
-)
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from planners.planning import (
+        STATUSES,
+        PlannerOptions,
+        PlanningProblem,
+        PlanResult,
+        STLPlanner,
+        Verification,
+        verify,
+    )
 
 __all__ = [
     "STATUSES",
@@ -25,3 +30,11 @@ __all__ = [
     "Verification",
     "verify",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    if name in __all__:  # on first use: the planner loads CasADi
+        import planners.planning
+
+        return getattr(planners.planning, name)
+    raise AttributeError(f"module 'planners' has no attribute {name!r}")

@@ -37,8 +37,14 @@ def test_readme_python_blocks_run(capsys) -> None:
 def test_docs_python_blocks_run(doc: str) -> None:
     if doc == "agents.md" and not os.environ.get("ANTHROPIC_API_KEY"):
         pytest.skip("needs a real API key: the block calls Anthropic's API")
-    for block in python_blocks(ROOT / "docs" / doc):
-        exec(compile(block, doc, "exec"), {})
+    # In a process of its own: a page may register a scenario, which must not leak into
+    # the other tests' registry.
+    code = "\n".join(
+        f"exec(compile({block!r}, {doc!r}, 'exec'), {{}})"
+        for block in python_blocks(ROOT / "docs" / doc)
+    )
+    proc = run_example("-c", code)
+    assert proc.returncode == 0, proc.stderr[-2000:]
 
 
 def run_example(*args: str) -> subprocess.CompletedProcess:

@@ -80,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--scenario",
         default="Wall",
-        choices=list(autotamp_envs.SCENARIOS),
+        choices=list(autotamp_envs.scenario_names()),
         help="scenario for both figures (default: Wall, 4 robots)",
     )
     parser.add_argument("--repeats", type=int, default=20, help="waypoint steps to time")

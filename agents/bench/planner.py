@@ -9,11 +9,11 @@ limit, goal, STL robustness of the same formula). It prints per scenario:
 problems, solved, verified in simulation, median and 95th-percentile solve
 time, mean robustness; ``--json`` writes one row per problem.
 
-Reference tasks: each scenario's default task (``Scenario.default_spec``:
+Reference tasks: each scenario's default task (task 1, ``Scenario.task_formula``:
 Chip's Challenge keys before doors and every goal, Overcooked's ingredients
 then CookingRoom, Rover's observation/transmit/charge rules, Wall's goals);
 for HouseWorld1 also the reference formulas of the dataset's ten HouseWorld
-tasks (``autotamp_envs.dataset_build.HOUSEWORLD_REFERENCES``). When the
+tasks (``autotamp_envs.scenarios.houseworld.TASK_FORMULAS``). When the
 dataset of cases exists (``autotamp_envs.dataset.load``) its distinct
 planning problems are used instead (``--cases`` of them spread over the list,
 0 for all; ``--source`` forces one or the other).
@@ -34,8 +34,6 @@ from typing import Any
 
 import numpy as np
 
-SCENARIOS = ("HouseWorld1", "HouseWorld2", "ChipsChallenge", "Overcooked", "Rover", "Wall")
-
 
 @dataclass
 class Case:
@@ -54,7 +52,7 @@ def reference_cases(name: str, cases: int, seed: int, source: str = "auto") -> l
     dataset is there), else the scenario's default task and the HouseWorld task types on
     ``cases`` start draws per instance."""
     import autotamp_envs
-    from autotamp_envs.dataset_build import HOUSEWORLD_REFERENCES
+    from autotamp_envs.scenarios.houseworld import TASK_FORMULAS
 
     if source in ("auto", "dataset"):
         found = _dataset_cases(name, cases)
@@ -70,7 +68,7 @@ def reference_cases(name: str, cases: int, seed: int, source: str = "auto") -> l
             task = sc.default_task(i, rng)
             out.append(Case(name, i, k, "default", task, task.formula))
             if name == "HouseWorld1":
-                for number, formula in HOUSEWORLD_REFERENCES.items():
+                for number, formula in TASK_FORMULAS.items():
                     label = f"task{number:02d}"
                     if formula != task.formula:
                         out.append(Case(name, i, k, label, task, formula))
@@ -201,14 +199,16 @@ def format_table(summary: list[dict[str, Any]]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark, print the table, write the rows (``--json``)."""
+    from autotamp_envs import scenario_names
+
     parser = argparse.ArgumentParser(
         prog="autotamp bench planner", description=(__doc__ or "").splitlines()[0]
     )
     parser.add_argument(
         "--scenario",
         action="append",
-        choices=SCENARIOS,
-        help="scenario to run (repeatable; default: all six)",
+        choices=scenario_names(),
+        help="scenario to run (repeatable; default: all)",
     )
     parser.add_argument(
         "--cases",
@@ -238,12 +238,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.cases < 0 or (args.cases == 0 and args.source == "reference"):
         parser.error("--cases must be at least 1 (0 = all dataset cases)")
-    try:
-        import autotamp_envs  # noqa: F401
-    except ImportError as exc:  # pragma: no cover - the package ships with autotamp
-        print(f"autotamp bench planner needs autotamp_envs: {exc}", file=sys.stderr)
-        return 2
-    names = args.scenario or list(SCENARIOS)
+    names = args.scenario or list(scenario_names())
     rows: list[dict[str, Any]] = []
     t0 = time.perf_counter()
     for name in names:

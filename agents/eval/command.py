@@ -15,7 +15,6 @@ import sys
 from pathlib import Path
 from typing import Any
 
-SCENARIOS = ("HouseWorld1", "HouseWorld2", "ChipsChallenge", "Overcooked", "Rover", "Wall")
 JOB_FUNCTION = "agents.eval.pair:run_pair"
 
 
@@ -43,6 +42,14 @@ def add_eval_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--planner-timeout", type=float, default=30.0)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--no-pictures", action="store_true", help="skip the HTML pictures")
+    parser.add_argument(
+        "--plugin",
+        action="append",
+        default=[],
+        metavar="MODULE",
+        help="import this module first (and in every worker): it may register scenarios "
+        "of its own with autotamp_envs.register_scenario (repeatable)",
+    )
 
 
 def _split(text: str) -> list[str]:
@@ -53,19 +60,25 @@ def build_jobs(args: argparse.Namespace) -> tuple[list[dict[str, Any]], str | No
     """The (method, case) jobs the arguments ask for, or a UsageError naming the problem."""
     from agents import METHODS
     from agents.eval.slices import select
+    from autotamp_envs import scenario_names
 
+    plugins = [m for arg in args.plugin for m in _split(arg)]
+    try:
+        load_plugins(plugins)
+    except ImportError as error:
+        raise UsageError(f"--plugin: {error}") from None
+    known = scenario_names()
     methods = _split(args.method)
     unknown = [m for m in methods if m not in METHODS]
     if unknown or not methods:
         raise UsageError(
             f"unknown method {unknown[0] if unknown else '(none)'!r}; known: {', '.join(METHODS)}"
         )
-    scenarios = list(SCENARIOS) if args.scenario == "all" else _split(args.scenario)
-    bad = [s for s in scenarios if s not in SCENARIOS]
+    scenarios = list(known) if args.scenario == "all" else _split(args.scenario)
+    bad = [s for s in scenarios if s not in known]
     if bad or not scenarios:
         raise UsageError(
-            f"unknown scenario {bad[0] if bad else '(none)'!r}; "
-            f"known: {', '.join(SCENARIOS)} or 'all'"
+            f"unknown scenario {bad[0] if bad else '(none)'!r}; known: {', '.join(known)} or 'all'"
         )
     if args.workers < 1:
         raise UsageError(f"--workers must be at least 1, not {args.workers}")
@@ -106,9 +119,18 @@ def build_jobs(args: argparse.Namespace) -> tuple[list[dict[str, Any]], str | No
                         "out": args.out,
                         "seed": args.seed,
                         "planner_timeout": args.planner_timeout,
+                        "plugins": plugins,
                     }
                 )
     return jobs, model
+
+
+def load_plugins(modules: list[str]) -> None:
+    """Import each module (a plugin registers its scenarios at import)."""
+    import importlib
+
+    for name in modules:
+        importlib.import_module(name)
 
 
 def _check_llm(spec: str, cache: str | None) -> str:

@@ -40,8 +40,10 @@ def run_pair(job: dict[str, Any]) -> dict[str, Any]:
     """Runs ``job["method"]`` on case ``job["case"]`` of ``job["scenario"]``; returns the row."""
     from agents import make_agent
     from agents.episode import make_env, run_episode
+    from agents.eval.command import load_plugins
     from agents.llm import make_client
 
+    load_plugins(list(job.get("plugins") or []))
     llm = None
     if job.get("llm"):
         llm = make_client(job["llm"], cache_dir=job.get("cache"))

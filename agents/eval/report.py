@@ -16,32 +16,42 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-TABLES = {
-    "Table I: single-agent scenarios": ("HouseWorld1", "HouseWorld2", "ChipsChallenge"),
-    "Table II: multi-agent scenarios": ("Overcooked", "Rover", "Wall"),
-}
-SCENARIO_NOTES = {
-    "HouseWorld1": "Soft Time Constraint",
-    "HouseWorld2": "Hard Time Constraint",
-    "ChipsChallenge": "Hard Geometric Constraints",
-    "Overcooked": "Hard Time & Geometric",
-    "Rover": "Hard Time & Geometric",
-    "Wall": "Hard Time & Geometric",
-}
-# (method id, family, label) in the paper's row order; unknown methods follow.
-METHODS = (
-    ("end2end", "LLMs as Motion Planners", "End-to-end Motion Planning"),
-    ("task_naive", "LLMs as Task Planners", "Task Planning (naive)"),
-    ("saycan", "LLMs as Task Planners", "SayCan"),
-    ("task_feedback", "LLMs as Task Planners", "Task Planning (feedback)"),
-    ("translate", "LLMs as Translators", "No Corrections"),
-    ("translate_syntax", "LLMs as Translators", "Syntax"),
-    ("autotamp", "LLMs as Translators", "Syntax + Semantics (AutoTAMP)"),
-    ("nl2tl", "LLMs as Translators", "NL2TL + Syntax + Semantics"),
-    ("oracle", "Planner upper bound", "Oracle (reference STL)"),
-)
-_ORDER = {m: i for i, (m, _, _) in enumerate(METHODS)}
-_LABEL = {m: (family, label) for m, family, label in METHODS}
+TABLE_TITLES = ("Table I: single-agent scenarios", "Table II: multi-agent scenarios")
+
+
+def tables() -> dict[str, tuple[str, ...]]:
+    """Table title -> its scenarios: one robot in Table I, several in Table II (registry order)."""
+    from autotamp_envs import scenario_class, scenario_names
+
+    single = tuple(n for n in scenario_names() if scenario_class(n).n_agents == 1)
+    multi = tuple(n for n in scenario_names() if scenario_class(n).n_agents > 1)
+    return dict(zip(TABLE_TITLES, (single, multi), strict=True))
+
+
+def scenario_note(name: str) -> str:
+    """What the tables print for a scenario (its constraint type, as the paper's columns)."""
+    from autotamp_envs import scenario_class
+
+    try:
+        return scenario_class(name).constraint or name
+    except ValueError:
+        return name
+
+
+def _method_order() -> dict[str, int]:
+    from agents import METHODS
+
+    return {m: i for i, m in enumerate(METHODS)}
+
+
+def method_label(method: str) -> tuple[str, str]:
+    """``(family, label)`` of a method for the tables, from its class."""
+    from agents import METHODS
+
+    cls = METHODS.get(method)
+    if cls is None:
+        return ("Other", method)
+    return (cls.family, cls.label or method)
 
 
 def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -90,7 +100,8 @@ class Report:
 
     def row_keys(self) -> list[tuple[str, str]]:
         keys = {(model, method) for model, method, _ in self.cells}
-        return sorted(keys, key=lambda k: (k[0], _ORDER.get(k[1], len(_ORDER)), k[1]))
+        order = _method_order()
+        return sorted(keys, key=lambda k: (k[0], order.get(k[1], len(order)), k[1]))
 
     def scenarios(self) -> set[str]:
         return {s for _, _, s in self.cells}
@@ -101,7 +112,7 @@ class Report:
         for model, method in self.row_keys():
             if not any((model, method, s) in self.cells for s in scenarios):
                 continue
-            family, label = _LABEL.get(method, ("Other", method))
+            family, label = method_label(method)
             cells = [
                 self.cells[(model, method, s)].text() if (model, method, s) in self.cells else "-"
                 for s in scenarios
@@ -121,7 +132,7 @@ class Report:
             body.append(
                 [
                     model,
-                    _LABEL.get(method, ("", method))[1],
+                    method_label(method)[1],
                     str(n),
                     shown,
                     f"{cost / n:.4f}",
@@ -132,13 +143,18 @@ class Report:
 
     def markdown(self) -> str:
         parts = []
-        for title, scenarios in TABLES.items():
-            present = tuple(s for s in scenarios if s in self.scenarios())
+        known = self.scenarios()
+        groups = tables()
+        others = tuple(sorted(s for s in known if not any(s in v for v in groups.values())))
+        if others:
+            groups["Other scenarios"] = others
+        for title, scenarios in groups.items():
+            present = tuple(s for s in scenarios if s in known)
             if not present:
                 continue
             parts.append(f"## {title}\n")
             parts.append(_markdown_table(self.table(present)))
-            notes = ", ".join(f"{s}: {SCENARIO_NOTES[s]}" for s in present)
+            notes = ", ".join(f"{s}: {scenario_note(s)}" for s in present)
             parts.append(f"\nSuccess rate (successes/cases) [95% Wilson interval]. {notes}.\n")
         parts.append("## Cost and time per method\n")
         parts.append(_markdown_table(self.costs()))

@@ -2,15 +2,16 @@
 
 from __future__ import annotations
 
-import re
 from typing import Any
 
-from autotamp_envs.scenario import Instance, Scenario, regions_from, route_from, walls_from
-
-
-def _numbered(instance: Instance, prefix: str) -> list[str]:
-    names = [r.name for r in instance.regions if re.fullmatch(prefix + r"\d+", r.name)]
-    return sorted(names, key=lambda n: int(n[len(prefix) :]))
+from autotamp_envs.scenario import (
+    Instance,
+    Scenario,
+    numbered,
+    regions_from,
+    route_from,
+    walls_from,
+)
 
 
 class ChipsChallenge(Scenario):
@@ -18,8 +19,11 @@ class ChipsChallenge(Scenario):
 
     name = "ChipsChallenge"
     data_key = "ChipsChallenge"
+    instruction_dir = "chips_challenge"
+    seed_code = 2
     n_agents = 1
     hard_time_limit = False
+    constraint = "Hard Geometric Constraints"
     summary = "one robot reaches every goal; each door may be entered only after its key"
 
     def build_instances(self, facts: dict[str, Any], choices: dict[str, Any]) -> list[Instance]:
@@ -38,15 +42,13 @@ class ChipsChallenge(Scenario):
             for i, raw in enumerate(facts["instances"])
         ]
 
-    def default_spec(self, instance: Instance) -> tuple[str, str]:
-        goals = _numbered(instance, "goal")
-        keys = _numbered(instance, "key")
-        parts = [f"F enter({g})" for g in goals]
-        parts += [f"(!enter(door{k[3:]}) U enter({k}))" for k in keys]
-        goal_list = ", ".join(goals[:-1]) + f" and {goals[-1]}" if len(goals) > 1 else goals[0]
-        instruction = (
-            f"Reach every goal ({goal_list}). Each door is locked until you have entered "
-            "its key: enter key1 before door1, key2 before door2, and so on for every door. "
-            "Never touch the walls."
-        )
-        return instruction, " & ".join(parts)
+    def instructions(self) -> list[tuple[int, str, list[str]]]:
+        """The ten published paraphrases and ten written here; the first is the base."""
+        p = self.paragraphs("task01.txt") + self.paragraphs("task01_more.txt")
+        return [(1, p[0], p)]
+
+    def task_formula(self, instance: Instance, task: int) -> str:
+        """Every goal; door i not entered before key i was entered."""
+        parts = [f"F enter({g})" for g in numbered(instance, "goal")]
+        parts += [f"(!enter(door{k[3:]}) U enter({k}))" for k in numbered(instance, "key")]
+        return " & ".join(parts)

@@ -7,6 +7,8 @@ from typing import Any
 from autotamp_envs.scenario import (
     Instance,
     Scenario,
+    any_of,
+    numbered,
     points_from,
     regions_from,
     suite_instance,
@@ -19,7 +21,10 @@ class Overcooked(Scenario):
 
     name = "Overcooked"
     data_key = "Overcooked"
+    instruction_dir = "overcooked"
+    seed_code = 3
     n_agents = 2
+    constraint = "Hard Time & Geometric"
     summary = "two robots gather every ingredient, then both end in the CookingRoom, in time"
 
     def build_instances(self, facts: dict[str, Any], choices: dict[str, Any]) -> list[Instance]:
@@ -40,14 +45,10 @@ class Overcooked(Scenario):
             )
         return out
 
-    def default_spec(self, instance: Instance) -> tuple[str, str]:
-        ingredients = sorted(r.name for r in instance.regions if r.name.startswith("ingredient"))
-        listed = ", ".join(ingredients[:-1]) + f" and {ingredients[-1]}"
-        instruction = (
-            f"Work together to gather every ingredient: {listed} must each be entered by "
-            "one of the robots. Then both robots must return to the red CookingRoom and stay "
-            "there, all within the time limit. The black square in the middle is inadmissible."
-        )
+    def task_formula(self, instance: Instance, task: int) -> str:
+        """Every ingredient entered by some robot; a robot that entered one reaches the
+        CookingRoom afterwards."""
+        ingredients = numbered(instance, "ingredient")
         parts = [f"F enter({n})" for n in ingredients]
-        parts.append("each_agent(F G enter(CookingRoom))")
-        return instruction, " & ".join(parts)
+        parts.append(f"each_agent(G ({any_of(ingredients)} -> F enter(CookingRoom)))")
+        return " & ".join(parts)

@@ -9,6 +9,8 @@ from autotamp_envs.scenario import (
     Instance,
     Region,
     Scenario,
+    any_of,
+    numbered,
     points_from,
     suite_instance,
     walls_from,
@@ -20,12 +22,13 @@ class Rover(Scenario):
 
     name = "Rover"
     data_key = "Rover"
+    instruction_dir = "rover"
+    seed_code = 4
     n_agents = 3
+    constraint = "Hard Time & Geometric"
     summary = "three rovers visit every observation spot, transmit in time, return to charge"
 
     def build_instances(self, facts: dict[str, Any], choices: dict[str, Any]) -> list[Instance]:
-        self.transmit_within = float(choices["transmit_within"])
-        self.charge_within = float(choices["charge_within"])
         params = facts["stlplanning_params"]["multi_agent"]
         fixed = [
             Region(f"transmitter{i + 1}", "red", "transmitter", as_box(b))
@@ -58,23 +61,15 @@ class Rover(Scenario):
             )
         return out
 
-    def default_spec(self, instance: Instance) -> tuple[str, str]:
-        obs = [r.name for r in instance.regions if r.function == "observation spot"]
-        tx = [r.name for r in instance.regions if r.function == "transmitter"]
-        ch = [r.name for r in instance.regions if r.function == "charging station"]
-        td, tc = f"{self.transmit_within:g}", f"{self.charge_within:g}"
-
-        def any_of(names: list[str]) -> str:
-            return "(" + " | ".join(f"enter({n})" for n in names) + ")"
-
-        instruction = (
-            f"Every blue observation spot ({', '.join(obs)}) must be visited by at least one "
-            f"rover. After visiting an observation spot, a rover must reach a red transmitter "
-            f"({' or '.join(tx)}) within {td} seconds. Whenever a rover is outside the green "
-            f"charging stations ({' and '.join(ch)}) it must be back in one within {tc} "
-            "seconds. Avoid the walls and each other, and finish within the time limit."
-        )
+    def task_formula(self, instance: Instance, task: int) -> str:
+        """Every spot observed; after an observation a transmitter within ``transmit_within``
+        seconds; outside the chargers, back in one within ``charge_within`` seconds."""
+        obs = numbered(instance, "obs")
+        tx = any_of(numbered(instance, "transmitter"))
+        ch = any_of(numbered(instance, "charger"))
+        td = f"{float(self.choices['transmit_within']):g}"
+        tc = f"{float(self.choices['charge_within']):g}"
         parts = [f"F enter({n})" for n in obs]
-        parts.append(f"each_agent(G ({any_of(obs)} -> F[0,{td}] {any_of(tx)}))")
-        parts.append(f"each_agent(G (!{any_of(ch)} -> F[0,{tc}] {any_of(ch)}))")
-        return instruction, " & ".join(parts)
+        parts.append(f"each_agent(G ({any_of(obs)} -> F[0,{td}] {tx}))")
+        parts.append(f"each_agent(G (!{ch} -> F[0,{tc}] {ch}))")
+        return " & ".join(parts)

@@ -20,7 +20,10 @@ class Wall(Scenario):
 
     name = "Wall"
     data_key = "Wall"
+    instruction_dir = "wall"
+    seed_code = 5
     n_agents = 4
+    constraint = "Hard Time & Geometric"
     summary = "four robots squeeze through one gap so that each occupies its goal, in time"
 
     def build_instances(self, facts: dict[str, Any], choices: dict[str, Any]) -> list[Instance]:
@@ -46,14 +49,7 @@ class Wall(Scenario):
             )
         return out
 
-    def default_spec(self, instance: Instance) -> tuple[str, str]:
+    def task_formula(self, instance: Instance, task: int) -> str:
+        """At one moment every robot inside its own goal region."""
         goals = instance.goal_regions or ()
-        pairs = ", ".join(f"agent_{i} to {g}" for i, g in enumerate(goals))
-        instruction = (
-            f"Each robot must reach its own goal region ({pairs}) so that at some moment "
-            "every robot is inside its goal at the same time, within the time limit. "
-            "All robots must pass through the single gap in the middle wall without touching "
-            "the walls or each other."
-        )
-        formula = "F (" + " & ".join(f"enter({g}, {i})" for i, g in enumerate(goals)) + ")"
-        return instruction, formula
+        return "F (" + " & ".join(f"enter({g}, {i})" for i, g in enumerate(goals)) + ")"

@@ -5,12 +5,21 @@
 >>> result = STLPlanner().solve(problem)
 >>> result.status
 'solved'
+
+The planner itself is imported on first use, so that the light parts (problems,
+verification, the box geometry the environments share) do not load CasADi.
 """
 
-from planners.planning.planner import PlannerOptions, STLPlanner
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
 from planners.planning.problem import PlanningProblem
 from planners.planning.result import STATUSES, PlanResult
 from planners.planning.verify import Verification, verify
+
+if TYPE_CHECKING:
+    from planners.planning.planner import PlannerOptions, STLPlanner
 
 __all__ = [
     "STATUSES",
@@ -21,3 +30,11 @@ __all__ = [
     "Verification",
     "verify",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    if name in ("PlannerOptions", "STLPlanner"):  # on first use: the planner loads CasADi
+        from planners.planning import planner
+
+        return getattr(planner, name)
+    raise AttributeError(f"module 'planners.planning' has no attribute {name!r}")

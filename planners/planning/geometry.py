@@ -1,5 +1,7 @@
-"""Exact distances between points, segments and axis-aligned boxes (vectorised numpy).
+"""Axis-aligned boxes, and exact distances between points, segments and boxes (numpy).
 
+The one definition of a box ``(x_min, x_max, y_min, y_max)`` and its checks,
+shared by the planner and the environments (which import it from here).
 Plans are piecewise linear, so clearance can be checked exactly segment by
 segment instead of on samples: a robot that passes a wall corner between two
 samples is still caught.
@@ -7,7 +9,51 @@ samples is still caught.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
+from typing import Any
+
 import numpy as np
+
+Box = tuple[float, float, float, float]
+"""An axis-aligned box ``(x_min, x_max, y_min, y_max)``."""
+Point = tuple[float, float]
+
+
+def as_box(raw: Any, what: str = "box", *, allow_flat: bool = True) -> Box:
+    """A validated box from four numbers; a ``ValueError`` that names ``what`` otherwise.
+
+    A flat box (zero width or height) is a legal region unless ``allow_flat``
+    is false (a workspace must have an area).
+    """
+    try:
+        arr = np.asarray(raw, dtype=float)
+    except (TypeError, ValueError):
+        arr = np.array([])
+    if arr.shape != (4,):
+        raise ValueError(f"{what}: expected a box [x_min, x_max, y_min, y_max], got {raw!r}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{what}: box {list(arr)} has a non-finite value (NaN or inf)")
+    x0, x1, y0, y1 = (float(v) for v in arr)
+    if x0 > x1 or y0 > y1 or (not allow_flat and (x0 == x1 or y0 == y1)):
+        raise ValueError(f"{what}: box {list(arr)} has x_min > x_max or y_min > y_max")
+    return x0, x1, y0, y1
+
+
+def distance_to_box(box: Sequence[float], point: Sequence[float]) -> float:
+    """Euclidean distance from one point to one box (0 inside)."""
+    dx = max(box[0] - point[0], 0.0, point[0] - box[1])
+    dy = max(box[2] - point[1], 0.0, point[1] - box[3])
+    return math.hypot(dx, dy)
+
+
+def shrink_box(box: Sequence[float], by: float) -> np.ndarray:
+    """The box with every side moved inwards by ``by`` (collapsed to its centre line if thin)."""
+    x0, x1, y0, y1 = (float(v) for v in box)
+    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+    return np.array(
+        [min(x0 + by, cx), max(x1 - by, cx), min(y0 + by, cy), max(y1 - by, cy)], dtype=float
+    )
 
 
 def as_boxes(boxes: object) -> np.ndarray:

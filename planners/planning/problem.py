@@ -17,25 +17,8 @@ from typing import Any
 
 import numpy as np
 
+from planners.planning.geometry import Box, as_box
 from planners.stl.formula import Formula
-
-Box = tuple[float, float, float, float]
-"""An axis-aligned box ``(x_min, x_max, y_min, y_max)``."""
-
-
-def _box(what: str, raw: Any, *, allow_flat: bool = True) -> Box:
-    try:
-        arr = np.asarray(raw, dtype=float)
-    except (TypeError, ValueError):
-        arr = np.array([])
-    if arr.shape != (4,):
-        raise ValueError(f"{what}: expected a box [x_min, x_max, y_min, y_max], got {raw!r}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{what}: box {list(arr)} has a non-finite value (NaN or inf)")
-    x0, x1, y0, y1 = (float(v) for v in arr)
-    if x0 > x1 or y0 > y1 or (not allow_flat and (x0 == x1 or y0 == y1)):
-        raise ValueError(f"{what}: box {list(arr)} has x_min > x_max or y_min > y_max")
-    return x0, x1, y0, y1
 
 
 def _points(what: str, raw: Any) -> np.ndarray:
@@ -121,10 +104,10 @@ class PlanningProblem:
     ) -> None:
         if not isinstance(regions, Mapping):
             raise ValueError(f"regions must map names to boxes, got {type(regions).__name__}")
-        boxes = {str(name): _box(f"region {name!r}", b) for name, b in regions.items()}
+        boxes = {str(name): as_box(b, f"region {name!r}") for name, b in regions.items()}
         starts_arr = _points("starts", starts)
         n = starts_arr.shape[0]
-        obs = tuple(_box(f"obstacle {i}", b) for i, b in enumerate(obstacles))
+        obs = tuple(as_box(b, f"obstacle {i}") for i, b in enumerate(obstacles))
         goals_arr = None
         if goals is not None:
             goals_arr = _points("goals", goals)
@@ -141,7 +124,7 @@ class PlanningProblem:
             allx, ally = np.concatenate(xs), np.concatenate(ys)
             ws = (float(allx.min()), float(allx.max()), float(ally.min()), float(ally.max()))
         else:
-            ws = _box("workspace", workspace, allow_flat=False)
+            ws = as_box(workspace, "workspace", allow_flat=False)
         for i, p in enumerate(starts_arr):
             if not (ws[0] <= p[0] <= ws[1] and ws[2] <= p[1] <= ws[3]):
                 raise ValueError(f"start of agent {i} {tuple(p)} lies outside the workspace {ws}")

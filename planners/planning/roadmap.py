@@ -18,15 +18,6 @@ import numpy as np
 from planners.planning.geometry import as_boxes, face_margin, segments_hit_boxes
 
 
-def shrink_box(box: np.ndarray, by: float) -> np.ndarray:
-    """The box with every side moved inwards by ``by`` (collapsed to its centre line if thin)."""
-    x0, x1, y0, y1 = (float(v) for v in box)
-    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
-    return np.array(
-        [min(x0 + by, cx), max(x1 - by, cx), min(y0 + by, cy), max(y1 - by, cy)], dtype=float
-    )
-
-
 def _relax_for(point: np.ndarray, boxes: np.ndarray, keep: float) -> np.ndarray:
     """Boxes shrunk so that ``point`` is not strictly inside any (a start near a wall)."""
     if boxes.shape[0] == 0:

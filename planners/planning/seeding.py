@@ -21,9 +21,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planners.planning.geometry import interpolate, segments_hit_boxes
+from planners.planning.geometry import interpolate, segments_hit_boxes, shrink_box
 from planners.planning.problem import PlanningProblem
-from planners.planning.roadmap import Roadmap, shrink_box
+from planners.planning.roadmap import Roadmap
 from planners.planning.spec import Target, TaskReading
 from planners.planning.verify import hold_until, required_duration
 from planners.stl.formula import EachAgent, Finally, Formula

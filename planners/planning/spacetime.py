@@ -19,6 +19,7 @@ import numpy as np
 from planners.planning.geometry import face_margin, interpolate, segment_origin_distance
 from planners.planning.problem import PlanningProblem
 from planners.planning.seeding import Candidate, SeedBuilder
+from planners.planning.verify import retime_segments
 
 
 def pair_conflicts(plans: list[np.ndarray], distance: float) -> list[tuple[int, int]]:
@@ -227,7 +228,7 @@ def _plan_one(
         if a in step_of:
             marks[step_of[a]] = True
     keep = _simplify_mask(arr) | marks
-    out = _retime(arr[keep], 0.95 * p.vmax)
+    out = retime_segments(arr[keep], 0.95 * p.vmax)
     return out, marks[keep]
 
 
@@ -301,20 +302,6 @@ def _simplify_mask(w: np.ndarray) -> np.ndarray:
             keep[k] = True
             last = k
     return keep
-
-
-def _retime(w: np.ndarray, vcap: float) -> np.ndarray:
-    """Stretch any segment faster than ``vcap`` (only the snap to the exact start/goal is)."""
-    out = w.copy()
-    shift = 0.0
-    for k in range(1, out.shape[0]):
-        dt = w[k, 2] - w[k - 1, 2]
-        d = float(np.linalg.norm(w[k, :2] - w[k - 1, :2]))
-        need = d / vcap
-        if need > dt:
-            shift += need - dt
-        out[k, 2] = w[k, 2] + shift
-    return out
 
 
 def resolve_conflicts(

@@ -236,6 +236,22 @@ def keep_mask(w: np.ndarray, tol: float) -> np.ndarray:
     return keep
 
 
+def retime_segments(waypoints: np.ndarray, speed: float, *, exact: bool = False) -> np.ndarray:
+    """One robot's waypoints with each segment faster than ``speed`` slowed down to it
+    (``exact``: every moving segment at exactly ``speed``, so faster ones too); standing
+    still keeps its duration. Each robot on its own: see :func:`retimed` for one time
+    warp shared by all, which keeps the robots' separations."""
+    w = np.asarray(waypoints, dtype=float)
+    out = w.copy()
+    for k in range(1, w.shape[0]):
+        dt = float(w[k, 2] - w[k - 1, 2])
+        d = float(np.linalg.norm(w[k, :2] - w[k - 1, :2]))
+        need = d / speed
+        step = (need if d > 1e-9 else dt) if exact else max(dt, need)
+        out[k, 2] = out[k - 1, 2] + step
+    return out
+
+
 def retimed(plans: list[np.ndarray], vmax: float) -> list[np.ndarray] | None:
     """The same paths, slowed down wherever some robot is too fast; None if none is.
 

@@ -9,8 +9,9 @@ from pathlib import Path
 import pytest
 
 import autotamp_envs
+from agents.dataset_command import main as dataset_main
 from autotamp_envs import dataset
-from autotamp_envs import dataset_build as build
+from autotamp_envs.dataset import build
 from planners.stl import check_syntax, parse
 
 DOCS = Path(__file__).resolve().parents[2] / "docs" / "dataset.md"
@@ -29,7 +30,7 @@ def test_counts_are_the_papers() -> None:
     assert dataset.total() == 1400  # HouseWorld1 and HouseWorld2 share their 200
 
 
-@pytest.mark.parametrize("name", dataset.SCENARIOS)
+@pytest.mark.parametrize("name", autotamp_envs.scenario_names())
 def test_ids_unique_ordered_and_matching_the_fields(name: str) -> None:
     cases = dataset.load(name)
     ids = [c.id for c in cases]
@@ -63,14 +64,37 @@ def test_ids_are_stable() -> None:
 
 def test_draws_come_from_the_seed() -> None:
     """Redrawing every case from the one seed gives exactly the stored starts and goals."""
-    data = json.loads((Path(build.__file__).parent / "data" / "dataset.json").read_text())
+    data = json.loads(build.data_path().read_text())
     assert data["seed"] == build.SEED
-    for group in build.GROUP_SCENARIO:
+    assert list(data["groups"]) == list(dataset.groups())
+    for group in dataset.groups():
         stored = data["groups"][group]
         fresh = build.skeleton(group)
         assert fresh["tasks"] == stored["tasks"], f"{group}: instructions or formulas changed"
         strip = [{k: v for k, v in c.items() if k != "limits"} for c in stored["cases"]]
         assert fresh["cases"] == strip, f"{group}: draws changed"
+
+
+def test_the_build_writes_the_committed_file_byte_for_byte(tmp_path: Path) -> None:
+    """Instructions, formulas, draws, the limit rule and the writer reproduce ``dataset.json``
+    exactly; only the planning behind each reference duration is taken from the file."""
+    cache = tmp_path / "durations.jsonl"
+    data = json.loads(build.data_path().read_text())
+    with cache.open("w") as sink:  # the durations as the build's own cache, keyed as it keys
+        for group in dataset.groups():
+            sk = build.skeleton(group)
+            formulas = {t["task"]: t["reference_stl"] for t in sk["tasks"]}
+            sc = dataset.group_scenario(group)
+            stored = {c["key"]: c for c in data["groups"][group]["cases"]}
+            for c in sk["cases"]:
+                if "limits" not in stored[c["key"]]:
+                    continue
+                lim = next(iter(stored[c["key"]]["limits"].values()))
+                formula = formulas[c["task"]][sc.instances[c["instance"]].name]
+                value = {k: lim[k] for k in ("reference_duration", "reference")}
+                sink.write(json.dumps([build.limit_key(group, c, formula), value]) + "\n")
+    out = build.build(path=tmp_path / "dataset.json", cache=cache)
+    assert out.read_bytes() == build.data_path().read_bytes()
 
 
 def test_houseworld1_and_2_share_cases() -> None:
@@ -85,7 +109,7 @@ def test_houseworld1_and_2_share_cases() -> None:
         assert a.time_limit is None and b.time_limit is not None
 
 
-@pytest.mark.parametrize("name", dataset.SCENARIOS)
+@pytest.mark.parametrize("name", autotamp_envs.scenario_names())
 def test_references_parse_and_name_only_the_scenarios_regions(name: str) -> None:
     sc = autotamp_envs.get_scenario(name)
     seen = set()
@@ -101,7 +125,7 @@ def test_references_parse_and_name_only_the_scenarios_regions(name: str) -> None
 
 def test_every_reference_formula_is_in_the_docs() -> None:
     text = DOCS.read_text(encoding="utf-8")
-    for name in dataset.SCENARIOS:
+    for name in autotamp_envs.scenario_names():
         for stl in {c.reference_stl for c in dataset.load(name)}:
             assert stl in text, f"docs/dataset.md lacks {stl[:60]}..."
 
@@ -111,7 +135,7 @@ def _paragraphs(path: Path) -> list[str]:
 
 
 def test_paraphrase_files() -> None:
-    root = Path(build.__file__).parent / "data" / "instructions"
+    root = build.data_path().parent / "instructions"
     expected = {f"houseworld/task{k:02d}.txt": 10 for k in range(1, 11)}
     expected |= {
         "chips_challenge/task01.txt": 10,
@@ -132,7 +156,7 @@ def test_paraphrase_files() -> None:
     assert (root / "LICENSE-AutoTAMP").read_text().startswith("MIT License")
 
 
-@pytest.mark.parametrize("name", dataset.SCENARIOS)
+@pytest.mark.parametrize("name", autotamp_envs.scenario_names())
 def test_each_case_has_one_of_its_tasks_paraphrases(name: str) -> None:
     cases = dataset.load(name)
     per_task: dict[int, set[str]] = {}
@@ -181,12 +205,12 @@ def test_bad_keys_are_clear_errors() -> None:
 
 
 def test_cli_counts_and_one_case(capsys: pytest.CaptureFixture[str]) -> None:
-    assert dataset.main([]) == 0
+    assert dataset_main([]) == 0
     out = capsys.readouterr().out
     assert re.search(r"total\s+1400", out) and re.search(r"Rover\s+300", out)
-    assert dataset.main(["--case", "Wall/i2/t01/p05/s3"]) == 0
+    assert dataset_main(["--case", "Wall/i2/t01/p05/s3"]) == 0
     out = capsys.readouterr().out
     case = dataset.get("Wall/i2/t01/p05/s3")
     for part in (case.instruction, case.reference_stl, "starts:", "time limit: 6 s"):
         assert part in out
-    assert dataset.main(["--case", "Wall/x"]) == 2
+    assert dataset_main(["--case", "Wall/x"]) == 2

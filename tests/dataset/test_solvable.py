@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 import autotamp_envs
+from agents.eval.sweep import solve_case
 from autotamp_envs import dataset
-from autotamp_envs.dataset_build import route_plan, solve_case
 
 #: (scenario, case id): quick ones, spread over instances, tasks and start ranges.
 SAMPLE = [
@@ -31,6 +31,7 @@ SAMPLE = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("name", "case_id"), SAMPLE)
 def test_reference_is_planned_and_succeeds(name: str, case_id: str) -> None:
     row = solve_case(name, case_id, timeout=20.0)
@@ -47,14 +48,11 @@ def test_hand_made_routes_of_tasks_8_and_10_succeed(case_id: str) -> None:
     """The two tasks the planner's search cannot seed are satisfiable: their routes succeed."""
     case = dataset.get(case_id)
     sc = autotamp_envs.get_scenario("HouseWorld2")
-    raw = {
-        "instance": 0,
-        "task": case.task_number,
-        "draw": case.draw,
-        "starts": [list(p) for p in case.starts],
-        "goals": [list(p) for p in case.goals],
-    }
-    (plan,) = route_plan("HouseWorld", sc, raw, sc.instances[0].vmax)  # at full speed
+    hand = sc.case_reference_plan(
+        0, case.task_number, case.draw, case.starts, case.goals, sc.instances[0].vmax
+    )  # at full speed
+    assert hand is not None and hand[1] == "hand-made route"
+    (plan,) = hand[0]
     env = autotamp_envs.parallel_env("HouseWorld2")
     env.reset(options={"case": case_id})
     *_, infos = env.step({"agent_0": plan})
@@ -62,7 +60,7 @@ def test_hand_made_routes_of_tasks_8_and_10_succeed(case_id: str) -> None:
     assert infos["agent_0"]["robustness"] > 0
 
 
-@pytest.mark.parametrize("name", dataset.SCENARIOS)
+@pytest.mark.parametrize("name", autotamp_envs.scenario_names())
 def test_reset_by_index_and_by_id(name: str) -> None:
     env = autotamp_envs.parallel_env(name)
     case = dataset.load(name)[7]

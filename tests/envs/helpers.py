@@ -6,8 +6,8 @@ import numpy as np
 
 import autotamp_envs
 
-ALL = list(autotamp_envs.SCENARIOS)
-SINGLE = list(autotamp_envs.SINGLE_AGENT)
+ALL = list(autotamp_envs.scenario_names())
+SINGLE = list(autotamp_envs.single_agent_names())
 MULTI = [n for n in ALL if n not in SINGLE]
 INSTANCES = [
     (name, k) for name in ALL for k in range(len(autotamp_envs.get_scenario(name).instances))

@@ -8,6 +8,8 @@ import autotamp_envs
 from autotamp_envs import dataset
 from planners import STLPlanner
 
+pytestmark = pytest.mark.slow
+
 HARD = [
     "HouseWorld1/i1/t08/p01/s1",  # the kitchen twice, around a 10 s stay in the bedroom
     "HouseWorld2/i1/t10/p08/s2",  # the living room between every two rooms, under a limit

@@ -1,7 +1,7 @@
 """The benchmark's 1,400 test cases: instruction, reference STL, starts, goals, time limit.
 
 The cases are data (``data/dataset.json``), generated once from one seed by
-:mod:`autotamp_envs.dataset_build` and committed, so every machine runs the
+:mod:`autotamp_envs.dataset.build` and committed, so every machine runs the
 same benchmark and no run recomputes a time limit. This module only reads
 that file; docs/dataset.md documents every reference formula and how each
 ambiguous phrase was read.
@@ -11,43 +11,46 @@ ambiguous phrase was read.
 >>> cases[0].id, cases[0].time_limit
 ('Wall/i1/t01/p01/s1', 5.0)
 >>> env.reset(options={"case": "Wall/i1/t01/p01/s1"})   # or {"case": 0}
+
+Scenarios of one dataset group (``Scenario.dataset_group``: HouseWorld1 and
+HouseWorld2) share their cases. A registered scenario whose group is not in
+the package's file reads its own (``Scenario.dataset_file``); without one,
+and without a hard time limit (nothing to plan), its cases are built in
+memory from its instruction files and start draws.
 """
 
 from __future__ import annotations
 
-import argparse
-import sys
+import json
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import cache
+from pathlib import Path
 from typing import Any
 
 from autotamp_envs.geometry import Point
-from autotamp_envs.scenario import Task, load_data
+from autotamp_envs.registry import get_scenario, scenario_class, scenario_names
+from autotamp_envs.scenario import Scenario, Task, load_data
 
-#: The file the cases are read from (under ``autotamp_envs/data``).
+#: The file the built-in cases are read from (under ``autotamp_envs/data``).
 DATA_FILE = "dataset.json"
 
-#: Scenario name -> group of ``dataset.json`` (HouseWorld1 and HouseWorld2 share cases).
-GROUPS: dict[str, str] = {
-    "HouseWorld1": "HouseWorld",
-    "HouseWorld2": "HouseWorld",
-    "ChipsChallenge": "ChipsChallenge",
-    "Overcooked": "Overcooked",
-    "Rover": "Rover",
-    "Wall": "Wall",
-}
-SCENARIOS: tuple[str, ...] = tuple(GROUPS)
 
-#: The paper's counts (section IV): what :func:`load` must return.
-COUNTS: dict[str, int] = {
-    "HouseWorld1": 200,
-    "HouseWorld2": 200,
-    "ChipsChallenge": 300,
-    "Overcooked": 300,
-    "Rover": 300,
-    "Wall": 300,
-}
+def groups() -> dict[str, tuple[str, ...]]:
+    """Dataset group -> its registered scenarios, in registration order."""
+    out: dict[str, list[str]] = {}
+    for name in scenario_names():
+        out.setdefault(scenario_class(name).group(), []).append(name)
+    return {g: tuple(names) for g, names in out.items()}
+
+
+def group_scenario(group: str) -> Scenario:
+    """The scenario whose geometry and limits a group's cases are built on: its first
+    member with a hard time limit, else its first member."""
+    members = groups().get(group)
+    if not members:
+        raise ValueError(f"unknown dataset group {group!r}; groups: {', '.join(groups())}")
+    limited = [n for n in members if scenario_class(n).hard_time_limit]
+    return get_scenario((limited or list(members))[0])
 
 
 @dataclass(frozen=True)
@@ -89,14 +92,52 @@ def _points(raw: Sequence[Sequence[float]] | None) -> tuple[Point, ...] | None:
     return tuple((float(p[0]), float(p[1])) for p in raw)
 
 
-@cache
-def _cases(scenario: str) -> tuple[Case, ...]:
-    if scenario not in GROUPS:
-        raise ValueError(f"unknown scenario {scenario!r}; scenarios: {', '.join(SCENARIOS)}")
-    from autotamp_envs import get_scenario
+_GROUP_DATA: dict[str, dict[str, Any]] = {}
+_CASES: dict[str, tuple[Case, ...]] = {}
+_IDS: dict[str, dict[str, int]] = {}
 
+
+def group_data(group: str) -> dict[str, Any]:
+    """The stored (or, where nothing needs planning, freshly drawn) tasks and cases of a group."""
+    if group in _GROUP_DATA:
+        return _GROUP_DATA[group]
+    sc = group_scenario(group)
+    own = next(
+        (scenario_class(n).dataset_file for n in groups()[group] if scenario_class(n).dataset_file),
+        None,
+    )
+    if own is not None:
+        stored = json.loads(Path(own).read_text(encoding="utf-8"))["groups"]
+    else:
+        stored = load_data(DATA_FILE)["groups"]
+    if group in stored:
+        data = stored[group]
+    elif sc.hard_time_limit:
+        raise ValueError(
+            f"no stored cases for {group!r}: its time limits need planning; build them with "
+            f"`autotamp dataset --build --scenario {sc.name} --path FILE` and set "
+            f"{type(sc).__name__}.dataset_file = FILE"
+        )
+    else:
+        from autotamp_envs.dataset.build import skeleton
+
+        data = skeleton(group)
+    _GROUP_DATA[group] = data
+    return data
+
+
+def forget(scenario: str) -> None:
+    """Drop what was read or drawn for a scenario (it was unregistered or redefined)."""
+    _CASES.pop(scenario, None)
+    _IDS.pop(scenario, None)
+    _GROUP_DATA.clear()
+
+
+def _cases(scenario: str) -> tuple[Case, ...]:
+    if scenario in _CASES:
+        return _CASES[scenario]
     sc = get_scenario(scenario)
-    group = load_data(DATA_FILE)["groups"][GROUPS[scenario]]
+    group = group_data(type(sc).group())
     tasks = {t["task"]: t for t in group["tasks"]}
     out: list[Case] = []
     for index, raw in enumerate(group["cases"]):
@@ -141,7 +182,8 @@ def _cases(scenario: str) -> tuple[Case, ...]:
                 task=task,
             )
         )
-    return tuple(out)
+    _CASES[scenario] = tuple(out)
+    return _CASES[scenario]
 
 
 def load(scenario: str) -> list[Case]:
@@ -149,18 +191,19 @@ def load(scenario: str) -> list[Case]:
     return list(_cases(scenario))
 
 
-@cache
 def _ids(scenario: str) -> dict[str, int]:
-    return {c.id: c.index for c in _cases(scenario)}
+    if scenario not in _IDS:
+        _IDS[scenario] = {c.id: c.index for c in _cases(scenario)}
+    return _IDS[scenario]
 
 
 def get(case: str) -> Case:
     """The case with this id, in any scenario (the id starts with the scenario's name)."""
     scenario = case.split("/", 1)[0]
-    if scenario not in GROUPS:
+    if scenario not in scenario_names():
         raise ValueError(
             f"no dataset case {case!r}: an id starts with a scenario name "
-            f"({', '.join(SCENARIOS)}), e.g. 'Wall/i1/t01/p01/s1'"
+            f"({', '.join(scenario_names())}), e.g. 'Wall/i1/t01/p01/s1'"
         )
     return case_for(scenario, case)
 
@@ -194,18 +237,12 @@ def case_for(scenario: str, key: int | str) -> Case:
 
 def counts() -> dict[str, int]:
     """Number of cases per scenario."""
-    return {name: len(_cases(name)) for name in SCENARIOS}
+    return {name: len(_cases(name)) for name in scenario_names()}
 
 
 def total() -> int:
     """Number of distinct cases: 1,400 (HouseWorld1 and HouseWorld2 share their 200)."""
-    seen: dict[str, int] = {}
-    for name in SCENARIOS:
-        seen[GROUPS[name]] = len(_cases(name))
-    return sum(seen.values())
-
-
-# --- command line -----------------------------------------------------------------
+    return sum(len(_cases(members[0])) for members in groups().values())
 
 
 def _limit_text(case: Case) -> str:
@@ -244,83 +281,3 @@ def describe_case(case: Case) -> str:
         lines.append("goal regions: " + ", ".join(case.goal_regions))
     lines.append(f"time limit: {_limit_text(case)}")
     return "\n".join(lines)
-
-
-def _table() -> str:
-    rows = [("scenario", "cases", "time limits (s)")]
-    for name in SCENARIOS:
-        cases = _cases(name)
-        limits = [c.time_limit for c in cases if c.time_limit is not None]
-        text = "none" if not limits else f"{min(limits):g} to {max(limits):g}"
-        rows.append((name, str(len(cases)), text))
-    rows.append(("total", str(total()), "distinct cases (HouseWorld1 and 2 share theirs)"))
-    w0 = max(len(r[0]) for r in rows)
-    w1 = max(len(r[1]) for r in rows)
-    return "\n".join(f"{a:<{w0}}  {b:>{w1}}  {c}".rstrip() for a, b, c in rows)
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``autotamp dataset``: counts per scenario, one case (``--case ID``), or regeneration."""
-    parser = argparse.ArgumentParser(
-        prog="autotamp dataset",
-        description="The benchmark's test cases (docs/dataset.md). Without options: the "
-        "number of cases per scenario.",
-    )
-    parser.add_argument(
-        "--case", metavar="ID", help="show one case (an id, e.g. Wall/i1/t01/p01/s1)"
-    )
-    parser.add_argument(
-        "--scenario", choices=SCENARIOS, help="with --ids: list this scenario's case ids"
-    )
-    parser.add_argument("--ids", action="store_true", help="list case ids (index and id)")
-    parser.add_argument(
-        "--build",
-        action="store_true",
-        help="regenerate data/dataset.json (draws and time limits; slow: plans every case)",
-    )
-    parser.add_argument(
-        "--sweep",
-        action="store_true",
-        help="plan every case's reference STL and execute it in its environment (slow)",
-    )
-    parser.add_argument("--jobs", type=int, default=1, help="worker processes for --build/--sweep")
-    parser.add_argument("--out", help="--sweep: write one JSON line per case here")
-    parser.add_argument(
-        "--cache", help="--build: JSON-lines file of reference durations to reuse and extend"
-    )
-    parser.add_argument(
-        "--limit", type=int, help="--sweep: at most this many cases per scenario (spread out)"
-    )
-    argv = list(sys.argv[1:] if argv is None else argv)
-    if argv[:1] == ["--"]:  # `autotamp dataset -- --case ID` (see agents/cli.py)
-        argv = argv[1:]
-    args = parser.parse_args(argv)
-    if args.jobs < 1:
-        parser.error("--jobs must be at least 1")
-    if args.build or args.sweep:
-        from autotamp_envs import dataset_build
-
-        if args.build:
-            dataset_build.build(jobs=args.jobs, cache=args.cache)
-            return 0
-        scenarios = [args.scenario] if args.scenario else list(SCENARIOS)
-        return dataset_build.sweep(scenarios, jobs=args.jobs, out=args.out, limit=args.limit)
-    if args.case:
-        try:
-            case = get(args.case)
-        except ValueError as exc:
-            print(f"autotamp dataset: {exc}", file=sys.stderr)
-            return 2
-        print(describe_case(case))
-        return 0
-    if args.ids:
-        for name in [args.scenario] if args.scenario else SCENARIOS:
-            for c in _cases(name):
-                print(f"{c.index}\t{c.id}")
-        return 0
-    print(_table())
-    return 0
-
-
-if __name__ == "__main__":  # pragma: no cover
-    raise SystemExit(main())

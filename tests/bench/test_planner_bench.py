@@ -11,13 +11,13 @@ from planners.stl import parse
 
 def test_houseworld_reference_problems_are_the_datasets_tasks() -> None:
     import autotamp_envs
-    from autotamp_envs.dataset_build import HOUSEWORLD_REFERENCES
+    from autotamp_envs.scenarios.houseworld import TASK_FORMULAS
 
     cases = bench.reference_cases("HouseWorld1", 1, seed=0, source="reference")
     regions = autotamp_envs.get_scenario("HouseWorld1").instances[0].region_boxes()
     by_label = {c.label: c.formula for c in cases}
     assert by_label["default"] == cases[0].task.formula
-    for number, formula in HOUSEWORLD_REFERENCES.items():
+    for number, formula in TASK_FORMULAS.items():
         if formula != cases[0].task.formula:
             assert by_label[f"task{number:02d}"] == formula
     assert all(parse(c.formula, regions) for c in cases)

@@ -1,0 +1,123 @@
+"""The one table of scenarios: every other list (ids, dataset groups, eval) is read from it.
+
+>>> from autotamp_envs import register_scenario, Scenario
+>>> @register_scenario
+... class MyRoom(Scenario): ...                      # doctest: +SKIP
+
+Registering a class makes it a Gymnasium id (one robot) and a PettingZoo id
+(every scenario), a group of dataset cases and a scenario ``autotamp eval``
+runs. The built-in scenarios register themselves when
+:mod:`autotamp_envs.scenarios` is imported (the package does that at import).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any, TypeVar
+
+if TYPE_CHECKING:
+    from autotamp_envs.scenario import Scenario
+
+NAMESPACE = "autotamp"
+VERSION = 0
+
+_CLASSES: dict[str, type[Scenario]] = {}
+_OBJECTS: dict[str, Scenario] = {}
+
+S = TypeVar("S", bound="type[Scenario]")
+
+
+def env_id(name: str) -> str:
+    """``autotamp/<name>-v0``."""
+    return f"{NAMESPACE}/{name}-v{VERSION}"
+
+
+def register_scenario(cls: S) -> S:
+    """Add a :class:`~autotamp_envs.scenario.Scenario` subclass to the table (a decorator).
+
+    Registering the same class again is a no-op; another class under a taken
+    name is a ``ValueError``, so two plugins cannot silently shadow each other.
+    """
+    from autotamp_envs.scenario import Scenario
+
+    if not (isinstance(cls, type) and issubclass(cls, Scenario)):
+        raise TypeError(f"register_scenario takes a Scenario subclass, got {cls!r}")
+    name = getattr(cls, "name", None)
+    if not isinstance(name, str) or not name.isidentifier():
+        raise ValueError(f"{cls.__name__}.name must be an identifier, got {name!r}")
+    if not isinstance(getattr(cls, "n_agents", None), int) or cls.n_agents < 1:
+        raise ValueError(f"{cls.__name__}.n_agents must be a positive integer")
+    known = _CLASSES.get(name)
+    if known is not None and known is not cls:
+        raise ValueError(
+            f"scenario name {name!r} is taken by {known.__module__}.{known.__qualname__}"
+        )
+    _CLASSES[name] = cls
+    _register_ids(name, cls.n_agents)
+    return cls
+
+
+def unregister_scenario(name: str) -> None:
+    """Remove a registered scenario and its ids again (a test's or a notebook's clean-up)."""
+    import gymnasium
+
+    scenario_class(name)  # the same error as everywhere for an unknown name
+    del _CLASSES[name]
+    _OBJECTS.pop(name, None)
+    gymnasium.registry.pop(env_id(name), None)
+    try:
+        from pettingzoo.env_registry.registration import aec_registry, parallel_registry
+    except ImportError:  # pragma: no cover - older pettingzoo without a registry
+        return
+    for registry in (parallel_registry, aec_registry):
+        registry.pop(env_id(name), None)
+    from autotamp_envs import dataset
+
+    dataset.forget(name)
+
+
+def scenario_names() -> tuple[str, ...]:
+    """Registered names, in registration order (the order of the paper's tables)."""
+    return tuple(_CLASSES)
+
+
+def single_agent_names() -> tuple[str, ...]:
+    """Registered scenarios with one robot (they also have a Gymnasium id)."""
+    return tuple(n for n, c in _CLASSES.items() if c.n_agents == 1)
+
+
+def scenario_class(name: str) -> type[Scenario]:
+    """The registered class of ``name`` (``ValueError`` naming the known ones otherwise)."""
+    try:
+        return _CLASSES[name]
+    except (KeyError, TypeError):
+        raise ValueError(f"unknown scenario {name!r}; scenarios: {', '.join(_CLASSES)}") from None
+
+
+def get_scenario(name: str) -> Scenario:
+    """The scenario object of a registered name (built once, shared: it is read-only)."""
+    cls = scenario_class(name)
+    obj = _OBJECTS.get(name)
+    if obj is None or type(obj) is not cls:
+        obj = _OBJECTS[name] = cls()
+    return obj
+
+
+def _register_ids(name: str, n_agents: int) -> None:
+    import gymnasium
+
+    if n_agents == 1 and env_id(name) not in gymnasium.registry:
+        gymnasium.register(
+            id=env_id(name), entry_point="autotamp_envs:_make_single", kwargs={"name": name}
+        )
+    try:
+        import pettingzoo
+        from pettingzoo.env_registry.registration import aec_registry, parallel_registry
+    except ImportError:  # pragma: no cover - older pettingzoo without a registry
+        return
+    entries: dict[str, Any] = {
+        "parallel": (parallel_registry, "autotamp_envs:parallel_env"),
+        "aec": (aec_registry, "autotamp_envs:aec_env"),
+    }
+    for kind, (registry, entry_point) in entries.items():
+        if env_id(name) not in registry:
+            pettingzoo.register(kind, env_id(name), entry_point=entry_point, kwargs={"name": name})
