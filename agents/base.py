@@ -19,7 +19,7 @@ import numpy as np
 from agents.context import TaskContext
 from agents.llm import Completion, LLMClient
 from planners import PlanningProblem, PlanResult, STLPlanner
-from planners.stl import Formula, state_sequence, to_infix
+from planners.stl import Formula, to_infix
 
 
 def load_prompt(name: str) -> Template:
@@ -60,6 +60,7 @@ class Trace(list):
         costs = [e["cost_usd"] for e in calls]
         plans = [e for e in self if e["kind"] == "planner"]
         stls = [e["formula"] for e in self if e["kind"] == "stl" and e.get("formula")]
+        checks = [e for e in self if e["kind"] == "semantic"]
         return {
             "llm_calls": len(calls),
             "input_tokens": sum(e["input_tokens"] for e in calls),
@@ -69,6 +70,9 @@ class Trace(list):
             "planner_calls": len(plans),
             "planner_time_s": float(sum(e["solve_time"] for e in plans)),
             "final_stl": stls[-1] if stls else None,
+            "semantic_rounds": len(checks),
+            # Rounds that showed the model the planner's failure instead of a plan.
+            "failure_checks": sum(e.get("shown") == "planner_failure" for e in checks),
         }
 
 
@@ -181,33 +185,6 @@ class Agent:
             a: np.asarray(w, dtype=float)
             for a, w in zip(self.context.agents, result.waypoints, strict=True)
         }
-
-    def states_text(self, result: PlanResult) -> str:
-        """The planned trajectory as the paper's state sequence, one line per robot."""
-        ctx = self.context
-        dense = [resample(w, 0.05) for w in result.waypoints]
-        sequences = [state_sequence(d, ctx.regions, ctx.colors) for d in dense]
-        if len(sequences) == 1:
-            return _sequence_text(sequences[0])
-        return "\n".join(
-            f"{a}: {_sequence_text(s)}" for a, s in zip(ctx.agents, sequences, strict=True)
-        )
-
-
-def _sequence_text(sequence: list) -> str:
-    return "[" + ", ".join(f"[{label}, {t:g}]" for label, t in sequence) + "]"
-
-
-def resample(waypoints: np.ndarray, dt: float) -> np.ndarray:
-    """Rows (x, y, t) every ``dt`` seconds along the piecewise-linear plan."""
-    w = np.asarray(waypoints, dtype=float)
-    if len(w) == 1:
-        return w.copy()
-    times = np.arange(w[0, 2], w[-1, 2], dt)
-    times = np.append(times, w[-1, 2])
-    x = np.interp(times, w[:, 2], w[:, 0])
-    y = np.interp(times, w[:, 2], w[:, 1])
-    return np.column_stack([x, y, times])
 
 
 def observation_text(observation: Any) -> str:

@@ -3,7 +3,8 @@
 One class serves the four variants, which differ only in how many correction
 rounds they allow: ``translate`` (none), ``translate_syntax`` (up to 5 syntax
 re-prompts), ``autotamp`` (syntax, then up to 3 semantic rounds that show the
-LLM the planned state sequence and stop once the formula stops changing), and
+LLM the planned state sequence, or the planner's failure in words when it found
+no plan, and stop once the formula stops changing), and
 ``nl2tl`` (a two-stage translation through lifted propositions, then the same
 checks as ``autotamp``).
 """
@@ -16,6 +17,8 @@ import numpy as np
 
 from agents.base import Agent, Chat, fill
 from agents.parsing import ResponseParseError, extract_lifting, extract_stl
+from agents.semantic import failure_report, unmet_parts, visits_text
+from planners import PlanResult
 from planners.stl import Formula, check_syntax, substitute, to_infix, to_preorder
 
 
@@ -30,27 +33,42 @@ class Translate(Agent):
             return self.stay("no syntactically valid STL formula")
         result = self.solve(formula)
         for round_ in range(1, self.semantic_rounds + 1):
-            if not result.waypoints:
-                self.trace.add("semantic", round=round_, outcome="no plan to check")
-                break
+            shown = "plan" if result.solved else "planner_failure"
             prompt = fill(
                 "semantic_check",
                 environment=text,
                 instruction=self.context.instruction,
                 formula=str(to_preorder(formula)),
-                state_sequence=self.states_text(result),
+                outcome=self.outcome_text(formula, result),
             )
             revised = self.read(self.chat.ask(prompt, stage="semantic"))
             if revised is None:
-                self.trace.add("semantic", round=round_, outcome="no valid revision; kept")
+                outcome = "no valid revision; kept"
+            elif revised == formula:
+                outcome = "unchanged"
+            else:
+                outcome = "changed"
+            self.trace.add("semantic", round=round_, shown=shown, outcome=outcome)
+            if outcome != "changed":
                 break
-            if revised == formula:
-                self.trace.add("semantic", round=round_, outcome="unchanged")
-                break
-            self.trace.add("semantic", round=round_, outcome="changed")
             formula = revised
             result = self.solve(formula)
         return self.plan_of(result, f"the planner found no plan ({result.status})")
+
+    def outcome_text(self, formula: Formula, result: PlanResult) -> str:
+        """What the check shows: a verified plan's visits, or the planner's failure in words."""
+        ctx = self.context
+        if result.solved:
+            return (
+                "Planned trajectory, as [state, entry time, exit time] (seconds):\n"
+                + visits_text(result.waypoints, ctx.agents, ctx.regions, ctx.colors)
+            )
+        return failure_report(
+            result,
+            timeout=self.planner.timeout,
+            time_limit=ctx.time_limit,
+            unmet=unmet_parts(formula, result, ctx.regions),
+        )
 
     def first_formula(self, text: str) -> Formula | None:
         return self.read(self.chat.ask(fill("translate", environment=text), stage="translate"))
