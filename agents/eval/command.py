@@ -30,7 +30,9 @@ def add_eval_arguments(parser: argparse.ArgumentParser) -> None:
         "--cases", help="cases of each scenario: a slice (0:20, ::10) or ids (3,8,13)"
     )
     parser.add_argument(
-        "--llm", help="anthropic:MODEL, openai:URL#MODEL, replay:DIR, scripted:FILE"
+        "--llm",
+        help="anthropic:MODEL, openai:URL#MODEL, replay:DIR, scripted:FILE, "
+        "human (answers typed at the terminal; --workers 1), files:DIR (answers as files)",
     )
     parser.add_argument("--cache", help="record every LLM answer in this directory (replayable)")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
@@ -53,6 +55,7 @@ def build_jobs(args: argparse.Namespace) -> tuple[list[dict[str, Any]], str | No
     """The (method, case) jobs the arguments ask for, or a UsageError naming the problem."""
     from agents import METHODS
     from agents.eval.slices import select
+    from agents.llm.spec import is_interactive
 
     methods = _split(args.method)
     unknown = [m for m in methods if m not in METHODS]
@@ -74,6 +77,8 @@ def build_jobs(args: argparse.Namespace) -> tuple[list[dict[str, Any]], str | No
     model = None
     if args.llm:
         model = _check_llm(args.llm, args.cache)
+        if is_interactive(args.llm) and args.workers > 1:
+            raise UsageError("--llm human answers one prompt at a time: add --workers 1")
     needing = [m for m in methods if METHODS[m].needs_llm]
     if needing and not args.llm:
         raise UsageError(

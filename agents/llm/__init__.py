@@ -21,6 +21,7 @@ from agents.llm.base import (
     make_request,
 )
 from agents.llm.cache import CachedClient
+from agents.llm.external import AnswerTimeoutError, FilesClient, HumanClient
 from agents.llm.pricing import PRICES, cost_usd
 from agents.llm.scripted import ScriptedClient
 from agents.llm.spec import make_client
@@ -41,9 +42,12 @@ def __getattr__(name: str):
 
 __all__ = [
     "PRICES",
+    "AnswerTimeoutError",
     "AnthropicClient",
     "CachedClient",
     "Completion",
+    "FilesClient",
+    "HumanClient",
     "LLMClient",
     "LLMError",
     "LogprobScorer",

@@ -1,7 +1,10 @@
 """LLM spec strings, parsed in one place for the command line and ``make_agent``.
 
-``anthropic:MODEL``, ``openai:URL#MODEL``, ``replay:DIR`` (or ``replay:DIR#MODEL``)
-and ``scripted:FILE`` (a JSON list of response strings).
+``anthropic:MODEL``, ``openai:URL#MODEL``, ``replay:DIR`` (or ``replay:DIR#MODEL``),
+``scripted:FILE`` (a JSON list of response strings), ``human`` (or ``human#NAME``: a
+person types the answers) and ``files:DIR`` (or ``files:DIR?timeout=S#NAME``: requests
+as files in DIR, answers read back from files). ``#NAME`` names the model in results
+and caches.
 """
 
 from __future__ import annotations
@@ -11,7 +14,15 @@ from pathlib import Path
 
 from agents.llm.base import LLMClient
 
-SPEC_FORMS = "anthropic:MODEL, openai:URL#MODEL, replay:DIR[#MODEL], scripted:FILE"
+SPEC_FORMS = (
+    "anthropic:MODEL, openai:URL#MODEL, replay:DIR[#MODEL], scripted:FILE, "
+    "human[#NAME], files:DIR[?timeout=S][#NAME]"
+)
+
+
+def is_interactive(spec: str | LLMClient) -> bool:
+    """Whether the spec is answered at one terminal (so only one case may run at a time)."""
+    return isinstance(spec, str) and spec.partition("#")[0] == "human"
 
 
 def make_client(spec: str | LLMClient, *, cache_dir: str | None = None) -> LLMClient:
@@ -34,6 +45,11 @@ def _is_replay(client: object) -> bool:
 
 
 def _from_string(spec: str) -> LLMClient:
+    if is_interactive(spec):
+        from agents.llm.external import HumanClient
+
+        name = spec.partition("#")[2]
+        return HumanClient(model=name) if name else HumanClient()
     kind, sep, rest = spec.partition(":")
     if not sep or not rest:
         raise ValueError(f"malformed LLM spec {spec!r}; expected one of: {SPEC_FORMS}")
@@ -66,4 +82,28 @@ def _from_string(spec: str) -> LLMClient:
         if not isinstance(responses, list) or not all(isinstance(r, str) for r in responses):
             raise ValueError(f"scripted spec: {rest!r} must hold a JSON list of strings")
         return ScriptedClient(responses)
+    if kind == "files":
+        return _files_client(spec, rest)
     raise ValueError(f"unknown LLM kind {kind!r} in {spec!r}; expected one of: {SPEC_FORMS}")
+
+
+def _files_client(spec: str, rest: str) -> LLMClient:
+    from agents.llm.external import FilesClient
+
+    place, _, name = rest.partition("#")
+    directory, query, options = place.partition("?")
+    if not directory:
+        raise ValueError(f"malformed LLM spec {spec!r}; expected files:DIR[?timeout=S][#NAME]")
+    kwargs: dict = {"model": name} if name else {}
+    if query:
+        key, _, value = options.partition("=")
+        try:
+            seconds = float(value)
+        except ValueError:
+            seconds = None
+        if key != "timeout" or seconds is None or not seconds > 0:
+            raise ValueError(
+                f"malformed option {options!r} in {spec!r}; the one option is timeout=SECONDS"
+            )
+        kwargs["timeout"] = seconds
+    return FilesClient(directory, **kwargs)
