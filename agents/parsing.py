@@ -208,6 +208,9 @@ _TRIPLE_LINE_RE = re.compile(
 _TRIPLE_RE = re.compile(rf"[\[(]\s*({_NUMBER})\s*,\s*({_NUMBER})\s*,\s*({_NUMBER})\s*[\])]")
 
 
+_WAYPOINTS_LABEL = re.compile(r"\s*waypoints\s*:\s*", re.IGNORECASE)
+
+
 def _triples(line: str) -> list[tuple[float, float, float]]:
     m = _TRIPLE_LINE_RE.match(line)
     if m:
@@ -219,9 +222,11 @@ def extract_waypoints(text: str, agents: list[str] | None = None) -> dict[str, n
     """Timed waypoints ``(x, y, t)`` per agent from an end-to-end planning answer.
 
     A waypoint is a line of three numbers (``x, y, t``, bracketed or not) or a
-    bracketed triple inside a line. With several agents, a line ``<agent>:``
-    starts that agent's block. Shape and timing are the environment's to
-    check: this only reads numbers.
+    bracketed triple inside a line. Where the answer has a line ``Waypoints:``,
+    only the lines after the last one are read, so the reasoning before it may
+    hold any numbers. With several agents, a line ``<agent>:`` starts that
+    agent's block. Shape and timing are the environment's to check: this only
+    reads numbers.
     """
     if not isinstance(text, str) or not text.strip():
         raise ResponseParseError("the answer is empty; write one waypoint 'x, y, t' per line")
@@ -229,7 +234,11 @@ def extract_waypoints(text: str, agents: list[str] | None = None) -> dict[str, n
     rows: dict[str, list[tuple[float, float, float]]] = {n: [] for n in names}
     current: str | None = names[0] if len(names) == 1 else None
     header = re.compile(r"^(\S+?)\s*:\s*(.*)$")
-    for line in _clean_lines(text):
+    lines = _clean_lines(text)
+    marks = [i for i, line in enumerate(lines) if _WAYPOINTS_LABEL.fullmatch(line)]
+    if marks:
+        lines = lines[marks[-1] + 1 :]
+    for line in lines:
         m = header.match(line)
         if m and m.group(1) in rows:
             current, line = m.group(1), m.group(2)
