@@ -115,7 +115,8 @@ class Agent:
         if self.needs_llm and llm is None:
             raise ValueError(
                 f"method {self.method!r} needs an LLM: pass llm=<client> or a spec such as "
-                "'anthropic:MODEL', 'openai:URL#MODEL', 'replay:DIR' or 'scripted:FILE'"
+                "'anthropic:MODEL', 'openai:URL#MODEL', 'replay:DIR', 'scripted:FILE', 'human' "
+                "or 'files:DIR'"
             )
         self.llm = llm
         self.planner = planner or STLPlanner(seed=seed, timeout=planner_timeout)

@@ -117,6 +117,13 @@ class TaskNaive(TaskPlanner):
         sequences, _ = self.read_plan(answer)
         if sequences is None:
             return self.stay("no readable sub-task plan")
+        if self.context.n_agents > 1:
+            # The method as the paper describes it: a collision between robots is its failure.
+            self.trace.add(
+                "note",
+                reason="robots planned separately; collisions between them "
+                "are not avoided (the paper's naive task planning)",
+            )
         return self.as_plan(self.routes(sequences))
 
 

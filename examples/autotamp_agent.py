@@ -3,6 +3,9 @@
 With a key:    ANTHROPIC_API_KEY=... python examples/autotamp_agent.py --llm anthropic:MODEL
 With a script: python examples/autotamp_agent.py --llm scripted:answers.json
 Local model:   python examples/autotamp_agent.py --llm openai:http://127.0.0.1:8080/v1#my-model
+By hand:       python examples/autotamp_agent.py --llm human      (type each answer, end with '.')
+Via files:     python examples/autotamp_agent.py --llm files:bridge   (answer bridge/req-NNN.json
+               in bridge/resp-NNN.txt)
 """
 
 import argparse
