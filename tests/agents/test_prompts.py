@@ -90,3 +90,43 @@ def test_prompts_name_no_benchmark_region_or_instruction():
             prompt = path.read_text()
             assert not [n for n in names if re.search(rf"\b{re.escape(n)}\b", prompt)], path.name
             assert not [s for s in sentences if s in prompt], path.name
+
+
+# The benchmark cases where a model found no rule, and the rule each prompt now gives.
+RULES = [
+    (
+        "HouseWorld2",
+        63,
+        "exactly X (Office rather than Office2",
+    ),  # "the bedroom": Bedroom or MasterBedroom
+    ("HouseWorld2", 123, "Inviting wording"),  # "feel free to explore"
+    ("HouseWorld2", 183, '"Final destination R"'),  # beside a goal point outside the regions
+    ("HouseWorld2", 183, "may have decimals"),  # its time limit is 3.48 s
+    ("Overcooked", 0, '"Whichever robot'),  # "whichever robot picks it up must carry it back"
+]
+
+
+@pytest.mark.parametrize("scenario, case, rule", RULES)
+def test_the_translation_prompt_a_model_gets_answers_the_cases_ambiguity(scenario, case, rule):
+    from agents import make_agent
+    from agents.episode import make_env, run_episode
+    from agents.llm import ScriptedClient
+
+    llm = ScriptedClient(["STL: ['finally', 'enter(nowhere)']"])
+    agent = make_agent("translate", llm=llm, planner_timeout=1)
+    run_episode(agent, make_env(scenario, agent), case=case)
+    prompt = llm.calls[0]["messages"][0]["content"]
+    assert dataset.load(scenario)[case].instruction in prompt
+    assert rule in prompt.split("Five examples follow.")[0]
+
+
+def test_a_window_past_the_plans_end_is_judged_as_the_check_prompt_says():
+    from planners.stl import parse, robustness
+
+    t = np.linspace(0.0, 2.0, 21)  # the plan ends at 2 s, inside R
+    inside = np.column_stack([np.full_like(t, 0.5), np.full_like(t, 0.5), t])
+    regions = {"R": [0, 1, 0, 1]}
+    assert robustness(parse("G[1,3] enter(R)"), inside, regions) > 0  # checked up to the end
+    assert robustness(parse("F[1.5,4] enter(R)"), inside, regions) > 0
+    assert robustness(parse("F[3,4] enter(R)"), inside, regions) < 0  # starts after the end
+    assert "A plan is judged only up to its end" in text("semantic_check")
