@@ -120,6 +120,8 @@ def failure_report(
     else:
         what = "no plan found: every plan the planner built or repaired breaks the formula"
     lines = [f"Planner result: FAILED ({result.status}): {what}."]
+    if result.message and result.status != "infeasible":
+        lines.append(f"The planner's own words: {result.message}.")
     if time_limit is not None:
         lines.append(f"Every plan must end by t = {time_limit:g} s (the time limit).")
     if unmet:

@@ -138,5 +138,6 @@ def test_the_prompts_failure_examples_are_what_the_method_writes():
         status = re.match(r"Planner result: FAILED \((\w+)\)", block).group(1)
         limit = float(re.search(r"end by t = ([\d.]+) s", block).group(1))
         unmet = re.findall(r"^  (.+)$", block, re.M)
-        result = PlanResult(status, [], -1.0, 30.0, 0, "")
+        message = re.search(r"^The planner's own words: (.+)\.$", block, re.M).group(1)
+        result = PlanResult(status, [], -1.0, 30.0, 0, message)
         assert failure_report(result, timeout=30, time_limit=limit, unmet=unmet) == block
