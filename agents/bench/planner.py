@@ -219,9 +219,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument(
         "--source",
-        choices=("auto", "dataset", "reference"),
+        choices=("auto", "dataset", "reference", "random", "rewrites"),
         default="auto",
-        help="dataset cases (auto: when the dataset exists) or reference problems [auto]",
+        help="dataset cases (auto: when the dataset exists), reference problems, random "
+        "satisfiable problems (--cases of them) or rewrites of the dataset's reference "
+        "formulas (on --cases distinct problems per scenario) [auto]",
     )
     parser.add_argument("--timeout", type=float, default=30.0, help="planner budget, s [30]")
     parser.add_argument("--seed", type=int, default=0, help="draws and planner seed [0]")
@@ -239,6 +241,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.cases < 0 or (args.cases == 0 and args.source == "reference"):
         parser.error("--cases must be at least 1 (0 = all dataset cases)")
     names = args.scenario or list(scenario_names())
+    if args.source in ("random", "rewrites"):
+        run = run_random if args.source == "random" else run_rewrites
+        return _report(run(args, names), args)
     rows: list[dict[str, Any]] = []
     t0 = time.perf_counter()
     for name in names:
@@ -265,15 +270,156 @@ def main(argv: list[str] | None = None) -> int:
         f"total {time.perf_counter() - t0:.1f} s on {platform.machine()} / "
         f"{platform.python_implementation()} {platform.python_version()}"
     )
-    payload = {"summary": summary, "rows": rows, "args": vars(args)}
-    if args.json == "-":
+    return _write({"summary": summary, "rows": rows, "args": vars(args)}, args.json)
+
+
+def _write(payload: dict[str, Any], where: str) -> int:
+    if where == "-":
         json.dump(payload, sys.stdout, indent=1, default=float)
-    elif args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        with open(args.json, "w", encoding="utf-8") as fh:
+    elif where:
+        Path(where).parent.mkdir(parents=True, exist_ok=True)
+        with open(where, "w", encoding="utf-8") as fh:
             json.dump(payload, fh, indent=1, default=float)
-        print(f"rows written to {args.json}")
+        print(f"rows written to {where}")
     return 0
+
+
+# --- formulas of any shape: random satisfiable problems and rewrites of the references ---
+
+
+def contract(timeout: float) -> float:
+    """The longest a ``solve`` call may take: ``timeout + max(1 s, 10%)``."""
+    return timeout + max(1.0, 0.1 * timeout)
+
+
+def solve_row(problem: Any, timeout: float, seed: int, **labels: Any) -> dict[str, Any]:
+    """Solve one problem; a JSON-able row with ``labels``, the outcome and the timing."""
+    from planners.planning import STLPlanner
+
+    t0 = time.perf_counter()
+    result = STLPlanner(seed=seed, timeout=timeout).solve(problem)
+    wall = time.perf_counter() - t0
+    return {
+        **labels,
+        "agents": problem.n_agents,
+        "formula": str(problem.formula),
+        "status": result.status,
+        "solved": result.solved,
+        "robustness": result.robustness,
+        "solve_time": wall,
+        "over_contract": wall > contract(timeout),
+        "mechanism": result.mechanism,
+        "message": result.message,
+    }
+
+
+def grouped(rows: list[dict[str, Any]], key: str) -> list[dict[str, Any]]:
+    """Per value of ``key``: problems, solved (share), median / p95 / max time, overruns."""
+    out = []
+    for value in sorted({r[key] for r in rows}, key=str):
+        rs = [r for r in rows if r[key] == value]
+        times = [r["solve_time"] for r in rs]
+        out.append(
+            {
+                key: value,
+                "problems": len(rs),
+                "solved": sum(r["solved"] for r in rs),
+                "rate": sum(r["solved"] for r in rs) / len(rs),
+                "median_s": statistics.median(times),
+                "p95_s": _percentile(times, 95),
+                "max_s": max(times),
+                "over_contract": sum(r["over_contract"] for r in rs),
+            }
+        )
+    return out
+
+
+def format_groups(groups: list[dict[str, Any]], key: str) -> str:
+    head = (
+        f"{key:<18} {'problems':>8} {'solved':>7} {'rate':>7} {'median s':>9} "
+        f"{'p95 s':>7} {'max s':>7} {'>contract':>9}"
+    )
+    lines = [head, "-" * len(head)]
+    for g in groups:
+        lines.append(
+            f"{g[key]!s:<18} {g['problems']:>8} {g['solved']:>7} {100 * g['rate']:>6.1f}% "
+            f"{g['median_s']:>9.3f} {g['p95_s']:>7.3f} {g['max_s']:>7.3f} {g['over_contract']:>9}"
+        )
+    return "\n".join(lines)
+
+
+def _progress(row: dict[str, Any], quiet: bool, *labels: str) -> None:
+    if not quiet:
+        head = " ".join(f"{row[k]!s:<12}" for k in labels)
+        print(
+            f"{head} {row['status']:<8} {row['solve_time']:7.3f}s {row['mechanism']:<28} "
+            f"{row['formula'][:90]}",
+            flush=True,
+        )
+
+
+def run_random(args: argparse.Namespace, names: list[str]) -> tuple[list[dict], dict]:
+    """``--cases`` (default 500 when 5 is left) random satisfiable problems, solved."""
+    from agents.bench.random_problems import generate
+
+    count = 500 if args.cases in (0, 5) else args.cases
+    rows = []
+    for k, g in enumerate(generate(count, args.seed)):
+        row = solve_row(
+            g.problem,
+            args.timeout,
+            args.seed,
+            index=k,
+            world=g.world,
+            op_class=g.op_class,
+            depth=g.depth,
+            robots="single" if g.problem.n_agents == 1 else "multi",
+        )
+        rows.append(row)
+        _progress(row, args.quiet, "op_class", "depth", "world")
+    for r in rows:
+        r["map"] = r["world"].split("/")[0]
+    tables = {key: grouped(rows, key) for key in ("op_class", "depth", "robots", "map")}
+    tables["all"] = grouped([{**r, "all": "all"} for r in rows], "all")
+    return rows, tables
+
+
+def run_rewrites(args: argparse.Namespace, names: list[str]) -> tuple[list[dict], dict]:
+    """Each reference problem (``--cases`` per scenario) with its formula and every rewrite."""
+    import autotamp_envs
+    from agents.bench.rewrites import rewrites
+
+    rows = []
+    for name in names:
+        sc = autotamp_envs.get_scenario(name)
+        for case in reference_cases(name, args.cases, args.seed, "auto"):
+            problem = sc.planning_problem(case.formula, case.task)
+            variants = {"reference": problem.formula, **rewrites(problem.formula, problem.horizon)}
+            for kind, formula in variants.items():
+                row = solve_row(
+                    problem.replace(formula=formula),
+                    args.timeout,
+                    args.seed,
+                    scenario=name,
+                    case=f"{case.instance}/{case.label}/{case.draw}",
+                    kind=kind,
+                )
+                rows.append(row)
+                _progress(row, args.quiet, "scenario", "kind")
+    tables = {key: grouped(rows, key) for key in ("kind", "scenario")}
+    return rows, tables
+
+
+def _report(result: tuple[list[dict], dict], args: argparse.Namespace) -> int:
+    rows, tables = result
+    for key, groups in tables.items():
+        print()
+        print(format_groups(groups, key))
+    print(
+        f"\ntimeout {args.timeout:g} s (contract {contract(args.timeout):g} s); "
+        f"{platform.machine()} / {platform.python_implementation()} {platform.python_version()}"
+    )
+    return _write({"tables": tables, "rows": rows, "args": vars(args)}, args.json)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -322,7 +322,7 @@ class SeedBuilder:
             if path is None:
                 return None
             self._crossings += crossed
-            t = _append_path(rows, path, t, self.speed)
+            t = append_path(rows, path, t, self.speed)
             pos = path[-1]
             if tgt is None:
                 continue
@@ -406,7 +406,7 @@ def _inside(p: np.ndarray, box: np.ndarray) -> bool:
     return bool(box[0] < p[0] < box[1] and box[2] < p[1] < box[3])
 
 
-def _append_path(rows: list, path: np.ndarray, t: float, speed: float) -> float:
+def append_path(rows: list, path: np.ndarray, t: float, speed: float) -> float:
     for a, b in itertools.pairwise(path):
         d = float(np.linalg.norm(b - a))
         if d <= 1e-12:
