@@ -243,6 +243,7 @@ class _Run:
         depth = self.opt.max_depth
         if depth is None:
             depth = len(self.reading.targets) + 3
+            depth += sum(max(t.repeats - 1, 0) for t in self.reading.targets)
         # warm start: the last solution for the same geometry, starts and goals (the
         # formula may have changed, as in the LLM methods' correction loops)
         warm_key = (
@@ -291,7 +292,7 @@ class _Run:
                 if k:
                     source += "(shallow)"
                 self.stats["seeds"].append(
-                    {"state": cand.state, "robustness": cand.robustness, "source": source}
+                    {"state": cand.visits, "robustness": cand.robustness, "source": source}
                 )
                 self.stats["search_evaluations"] = evaluations + builder.evaluations
                 ver = self.consider(plans, source)

@@ -47,6 +47,12 @@ class Candidate:
     # violated conjuncts other than eventualities (F ...): orderings, prohibitions and
     # responses, which a longer sequence may or may not mend
     hard: int = 0
+    sequence: State | None = None  # the visits the plan makes, where more than ``state``
+
+    @property
+    def visits(self) -> State:
+        """Per agent the targets its plan visits, in order."""
+        return self.state if self.sequence is None else self.sequence
 
     @property
     def key(self) -> tuple[int, float, float]:
@@ -317,6 +323,7 @@ class SeedBuilder:
         pos = self.problem.starts[a].astype(float)
         t = 0.0
         rows = [(pos[0], pos[1], 0.0)]
+        seen: dict[Target, int] = {}
         for tgt, point, blocked in visits:
             _cost, path, crossed = self.leg(pos, None, point, blocked)
             if path is None:
@@ -327,7 +334,12 @@ class SeedBuilder:
             if tgt is None:
                 continue
             stay = tgt.dwell if math.isfinite(tgt.dwell) else 0.0
-            until = max(t + stay * 1.02 + 1e-3 if stay > 0 else t, tgt.earliest + 1e-3)
+            earliest = tgt.earliest
+            if tgt.repeats:  # the k-th visit of a recurrence waits for its turn
+                k = seen.get(tgt, 0)
+                seen[tgt] = k + 1
+                earliest += k * tgt.period
+            until = max(t + stay * 1.02 + 1e-3 if stay > 0 else t, earliest + 1e-3)
             if until > t:
                 rows.append((pos[0], pos[1], until))
                 t = until
@@ -339,6 +351,14 @@ class SeedBuilder:
             return None
         cand = self.score(plans, state, source)
         cand.crossings = self._crossings
+        done = self.completed(state)
+        if done != state:  # scored as if each robot then made its follow-up visit
+            more = self.build(done)
+            if more is not None:
+                alt = self.score(more, state, source)
+                alt.crossings, alt.sequence = self._crossings, done
+                if alt.key < cand.key:
+                    cand = alt
         if cand.late and state != tuple(() for _ in state):
             better = self.build(state, improve=True)
             if better is not None:
@@ -347,6 +367,36 @@ class SeedBuilder:
                 if alt.key < cand.key:
                     cand = alt
         return cand
+
+    def completed(self, state: State) -> State:
+        """``state`` with, per agent that visited something, the nearest follow-up target
+        appended where its last visit is not one (``F (a & F b)``: b after a)."""
+        follow = self.reading.followups
+        if not follow:
+            return state
+        out = []
+        for a, seq in enumerate(state):
+            if not seq or self.targets[seq[-1]].region in follow or self.targets[seq[-1]].closing:
+                out.append(seq)
+                continue
+            options = [
+                i
+                for i, t in enumerate(self.targets)
+                if t.region in follow and t.agent in (None, a) and not t.closing
+            ]
+            if not options:
+                out.append(seq)
+                continue
+            here = self.inner[self.targets[seq[-1]].region]
+            mid = np.array([(here[0] + here[1]) / 2, (here[2] + here[3]) / 2])
+
+            out.append((*seq, min(options, key=lambda i, q=mid: self._gap(q, i))))
+        return tuple(out)
+
+    def _gap(self, q: np.ndarray, target: int) -> float:
+        """Straight-line distance from q to the deep part of a target's region."""
+        box = self.inner[self.targets[target].region]
+        return float(np.linalg.norm(np.clip(q, box[[0, 2]], box[[1, 3]]) - q))
 
     def score(self, plans: list[np.ndarray], state: State, source: str) -> Candidate:
         self.evaluations += 1
@@ -525,7 +575,7 @@ def _expansions(
     for ti, tgt in enumerate(targets):
         if (only is not None and ti != only) or ti == exclude:
             continue
-        if counts.get(ti, 0) >= (1 if tgt.closing else cap):
+        if counts.get(ti, 0) >= (1 if tgt.closing else max(cap, tgt.repeats)):
             continue
         agents = range(n) if tgt.agent is None else [tgt.agent]
         for a in agents:
@@ -539,7 +589,7 @@ def _expansions(
                     continue
                 new = (*seq[:-1], ti, seq[-1])
             else:
-                if seq and seq[-1] == ti:
+                if seq and seq[-1] == ti and tgt.repeats < 2:
                     continue
                 new = (*seq, ti)
             yield tuple(new if i == a else s for i, s in enumerate(state))

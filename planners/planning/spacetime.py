@@ -343,7 +343,7 @@ def resolve_conflicts(
             others = [fixed[x] for x in order[:k]]
             later = [problem.starts[x] for x in order[k + 1 :]]
             blocked = grid.blocked(others, steps, later)
-            planned = _plan_one(grid, a, cand.state[a], blocked, deadline)
+            planned = _plan_one(grid, a, cand.visits[a], blocked, deadline)
             if planned is None:
                 ok = False
                 break

@@ -46,6 +46,10 @@ class Target:
     earliest: float = 0.0  # absolute time the visit must not end before
     deadline: float = math.inf  # absolute time by which to arrive
     last: bool = False  # no other target after it ("finally in A, and never again elsewhere")
+    # recurrence (G[a,b] F[c,d] enter(R)): the k-th visit (from 0) should not end before
+    # ``earliest + k * period``, and ``repeats`` visits cover the G window
+    period: float = 0.0
+    repeats: int = 0
 
     @property
     def terminal(self) -> bool:
@@ -71,6 +75,9 @@ class TaskReading:
     # "F (enter(x) & G !y)" keeps y out only once x is entered)
     from_start: set[str] = field(default_factory=set)
     conjuncts: list[Formula] = field(default_factory=list)  # top-level conjunction
+    # regions visited "then" after another visit (F (enter(a) & F enter(b)): b): a robot's
+    # sequence is scored as if it went to one of them after its last visit
+    followups: set[str] = field(default_factory=set)
 
     def blocked(self, visited: Sequence[str]) -> set[str]:
         """Regions to keep out of, given the regions visited so far, in order."""
@@ -115,22 +122,36 @@ def read_task(formula: Formula, n_agents: int) -> TaskReading:
     unlock: dict[str, set[str]] = {}
     rearm: dict[str, set[str]] = {}
     from_start: set[str] = set()
+    followups: set[str] = set()
     after: dict[str, set[str]] = {}  # F (enter(x) & G !y ...): regions kept out once in x
 
-    def add_target(region: str, agent: int | None, dwell: float, lo: float, hi: float) -> None:
+    def add_target(
+        region: str,
+        agent: int | None,
+        dwell: float,
+        lo: float,
+        hi: float,
+        recurrence: tuple[float, int] = (0.0, 0),
+    ) -> None:
         agents: list[int | None] = list(range(n_agents)) if agent == EACH else [agent]
         for a in agents:
             key = (region, a)
             old = raw.get(key)
             if old is None:
-                raw[key] = Target(region, a, dwell, lo, hi)
+                raw[key] = Target(region, a, dwell, lo, hi, False, *recurrence)
             else:
+                period, repeats = recurrence
+                if old.repeats > repeats:
+                    period, repeats = old.period, old.repeats
                 raw[key] = Target(
                     region,
                     a,
                     max(old.dwell, dwell),
                     max(old.earliest, lo),
                     min(old.deadline, hi),
+                    False,
+                    period,
+                    repeats,
                 )
 
     # walk: (node, polarity, bound agent marker, top-level window or None, temporal stack,
@@ -152,6 +173,12 @@ def read_task(formula: Formula, n_agents: int) -> TaskReading:
                 else:
                     rearm.setdefault(node.region, set()).update(arm)
                 continue
+            if (
+                pol > 0
+                and len(temporal) >= 2
+                and all(isinstance(t, Finally) for t in temporal[-2:])
+            ):
+                followups.add(node.region)
             dwell = 0.0
             lo, hi = window if window is not None else (0.0, math.inf)
             if temporal and isinstance(temporal[-1], Globally) and pol > 0:
@@ -160,10 +187,19 @@ def read_task(formula: Formula, n_agents: int) -> TaskReading:
                 lo, hi = lo + g.interval.start, hi + g.interval.start
                 # the visit must last until the end of the G window
                 lo = lo + (0.0 if math.isinf(dwell) else dwell)
+            recurrence = _recurrence(temporal) if pol > 0 else None
+            if recurrence is not None:
+                first, period, repeats = recurrence
+                add_target(node.region, agent, 0.0, first, math.inf, (period, repeats))
+                continue
             add_target(node.region, agent, dwell, 0.0 if math.isinf(dwell) else lo, hi)
             continue
         if isinstance(node, Not):
             stack.append((node.arg, -pol, bound, None, temporal, arm))
+        elif isinstance(node, Or) and (common := _agent_symmetric(node)) is not None:
+            # "robot 0 does phi or robot 1 does phi": some robot does phi, whichever the
+            # search assigns (exact robustness judges the assignment)
+            stack.append((common, pol, bound, window, temporal, arm))
         elif isinstance(node, And | Or):
             keep = window if (isinstance(node, And) and pol > 0) else None
             stack.append((node.right, pol, bound, keep, temporal, arm))
@@ -217,14 +253,99 @@ def read_task(formula: Formula, n_agents: int) -> TaskReading:
                 stack.append((c, pol, bound, None, temporal, arm))
     regions = {t.region for t in raw.values()}
     for key, t in raw.items():
-        if t.region in after and regions - {t.region} <= after[t.region]:
+        if t.region in after and regions - {t.region} <= after[t.region] and not t.repeats:
             raw[key] = replace(t, last=True)
     targets = sorted(raw.values(), key=lambda t: (t.region, -1 if t.agent is None else t.agent))
     reading = TaskReading(
-        targets=targets, avoid=avoid, unlock=unlock, rearm=rearm, from_start=from_start
+        targets=targets,
+        avoid=avoid,
+        unlock=unlock,
+        rearm=rearm,
+        from_start=from_start,
+        followups=followups,
     )
     reading.conjuncts = conjuncts(formula)
     return reading
+
+
+def _recurrence(temporal: tuple) -> tuple[float, float, int] | None:
+    """For an atom under ``G[a,b] F[c,d]`` (b, d finite, c < d): the time its first visit
+    should reach, the spacing of the visits, and how many cover the G window."""
+    if len(temporal) < 2:
+        return None
+    g, f = temporal[-2], temporal[-1]
+    if not (isinstance(g, Globally) and isinstance(f, Finally)):
+        return None
+    a, b = g.interval.start, g.interval.end
+    c, d = f.interval.start, f.interval.end
+    if math.isinf(b) or math.isinf(d) or d <= c:
+        return None
+    first = a + c + 0.05 * (d - c)
+    period = 0.9 * (d - c)
+    repeats = max(1, math.ceil((b + c - first) / period) + 1)
+    return first, period, repeats
+
+
+def _disjuncts(node: Formula) -> list[Formula]:
+    out: list[Formula] = []
+    stack = [node]
+    while stack:
+        n = stack.pop()
+        if isinstance(n, Or):
+            stack += [n.right, n.left]
+        else:
+            out.append(n)
+    return out
+
+
+def _without_agents(formula: Formula) -> Formula:
+    """``formula`` with every atom's agent index dropped."""
+    if isinstance(formula, (Enter, NotEnter)):
+        return type(formula)(formula.region)
+    kids = formula.children()
+    if not kids:
+        return formula
+    new = [_without_agents(c) for c in kids]
+    if isinstance(formula, Until):
+        return Until(new[0], new[1], formula.interval)
+    if isinstance(formula, (Finally, Globally)):
+        return type(formula)(new[0], formula.interval)
+    if isinstance(formula, (Not, EachAgent)):
+        return type(formula)(new[0])
+    return type(formula)(new[0], new[1])
+
+
+def _agent_symmetric(node: Or) -> Formula | None:
+    """The common shape of a disjunction whose disjuncts differ only in agent indices
+    (each naming robots), read with bare atoms; None for any other disjunction."""
+    parts = _disjuncts(node)
+    if not all(p.agents() for p in parts):
+        return None
+    shapes = {_without_agents(p) for p in parts}
+    if len(shapes) != 1:
+        return None
+    common = shapes.pop()
+    # what must hold when the disjunct starts to hold is done by some robot; what comes
+    # later (under a further F: "then bring it to the kitchen") by that same robot, which
+    # the reading can only say as "by every robot" (each robot's later visit a target)
+    now = set(_now_atoms(common.arg if isinstance(common, Finally) else common))
+    return _each_later(common, now)
+
+
+def _each_later(formula: Formula, now: set) -> Formula:
+    if isinstance(formula, Enter):
+        return formula if formula in now else EachAgent(formula)
+    kids = formula.children()
+    if not kids:
+        return formula
+    new = [_each_later(c, now) for c in kids]
+    if isinstance(formula, Until):
+        return Until(new[0], new[1], formula.interval)
+    if isinstance(formula, (Finally, Globally)):
+        return type(formula)(new[0], formula.interval)
+    if isinstance(formula, (Not, EachAgent)):
+        return type(formula)(new[0])
+    return type(formula)(new[0], new[1])
 
 
 def _armed_by(arm: frozenset | None, atoms: list) -> frozenset:
