@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import time
 from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Any
@@ -81,6 +82,13 @@ def window_signature(formula: Formula, times: np.ndarray) -> bytes:
     return b"".join(parts)
 
 
+def _rho_key(
+    formula: Formula, regions: dict, n_agents: int, times: np.ndarray, sharpness: float
+) -> tuple:
+    boxes = tuple(sorted((name, tuple(map(float, regions[name]))) for name in formula.regions()))
+    return ("rho", formula, boxes, n_agents, window_signature(formula, times), float(sharpness))
+
+
 def robustness_function(
     formula: Formula,
     regions: dict[str, tuple[float, float, float, float]],
@@ -93,8 +101,8 @@ def robustness_function(
     Returns (function, None, key), or (None, value, key) when the formula is
     decided by the grid alone (e.g. an empty window).
     """
-    boxes = tuple(sorted((name, tuple(map(float, regions[name]))) for name in formula.regions()))
-    key = ("rho", formula, boxes, n_agents, window_signature(formula, times), float(sharpness))
+    key = _rho_key(formula, regions, n_agents, times, sharpness)
+    boxes = key[2]
     hit = _cache_get(key)
     if hit is not None:
         return (*hit, key)
@@ -112,6 +120,28 @@ def robustness_function(
     return (*value, key)
 
 
+PROBE_POINTS = 9
+"""Grid points of the probe build that calibrates the build-cost estimate of a formula."""
+
+_BUILDS: dict[tuple, list[tuple[int, float]]] = {}  # (formula, agents) -> (points, seconds)
+
+
+def _record_build(formula: Formula, n_agents: int, points: int, seconds: float) -> None:
+    runs = _BUILDS.setdefault((formula, n_agents), [])
+    runs.append((points, seconds))
+    del runs[:-8]
+
+
+def build_estimate(formula: Formula, n_agents: int, points: int) -> float | None:
+    """Predicted seconds to build the solver for ``points`` grid points, from the builds
+    of this formula measured so far (quadratic in the grid size, the worst growth seen:
+    bounded windows and untils add terms per pair of samples); None before any build."""
+    runs = _BUILDS.get((formula, n_agents))
+    if not runs:
+        return None
+    return max(sec * max(points / n, 1.0) ** 2 for n, sec in runs)
+
+
 def cached_nlp(
     formula: Formula,
     regions: dict[str, tuple[float, float, float, float]],
@@ -122,21 +152,49 @@ def cached_nlp(
     *,
     hessian: str = "limited-memory",
     max_iter: int = 200,
-) -> TrajectoryNLP:
-    """A built solver for this shape, from the cache when one exists.
+    budget: float = math.inf,
+) -> TrajectoryNLP | None:
+    """A built solver for this shape, from the cache when one exists; None when building
+    it would take longer than ``budget`` seconds by :func:`build_estimate` (a build
+    cannot be interrupted). Without a measured build of the formula, a small probe
+    build (:data:`PROBE_POINTS`) calibrates the estimate first.
 
     The time grid enters only through the robustness windows (see
     :func:`window_signature`); step lengths are parameters.
     """
-    fn, trivial, rkey = robustness_function(formula, regions, n_agents, times, sharpness)
+    rkey = _rho_key(formula, regions, n_agents, times, sharpness)
     key = ("nlp", rkey, n_faces, hessian, int(max_iter))
     hit = _cache_get(key)
     if hit is not None:
         hit.cache_hits += 1
         return hit
+    if math.isfinite(budget):
+        if build_estimate(formula, n_agents, len(times)) is None and len(times) > PROBE_POINTS:
+            probe = np.linspace(0.0, float(times[-1]), PROBE_POINTS)
+            if (
+                cached_nlp(
+                    formula,
+                    regions,
+                    n_agents,
+                    probe,
+                    sharpness,
+                    n_faces,
+                    hessian=hessian,
+                    max_iter=max_iter,
+                    budget=budget,
+                )
+                is None
+            ):
+                return None
+        estimate = build_estimate(formula, n_agents, len(times))
+        if estimate is not None and estimate > budget:
+            return None
+    started = time.perf_counter()
+    fn, trivial, _ = robustness_function(formula, regions, n_agents, times, sharpness)
     nlp = TrajectoryNLP(
         fn, trivial, n_agents, len(times) - 1, n_faces, hessian=hessian, max_iter=max_iter
     )
+    _record_build(formula, n_agents, len(times), time.perf_counter() - started)
     _cache_put(key, nlp)
     return nlp
 
@@ -144,6 +202,41 @@ def cached_nlp(
 def clear_cache() -> None:
     """Forget every built solver (tests use it to time cold builds)."""
     _CACHE.clear()
+
+
+class _Deadline(ca.Callback):
+    """IPOPT iteration callback that asks the solver to stop once a deadline has passed."""
+
+    def __init__(self, nx: int, ng: int) -> None:
+        ca.Callback.__init__(self)
+        self.nx, self.ng = nx, ng
+        self.deadline = math.inf
+        self.construct("deadline", {})
+
+    def get_n_in(self) -> int:
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i: int) -> str:
+        return "stop"
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        name = ca.nlpsol_out(i)
+        if name == "f":
+            return ca.Sparsity.scalar()
+        if name in ("x", "lam_x"):
+            return ca.Sparsity.dense(self.nx)
+        if name in ("g", "lam_g"):
+            return ca.Sparsity.dense(self.ng)
+        return ca.Sparsity(0, 0)
+
+    def eval(self, arg: list) -> list:
+        return [1 if time.perf_counter() > self.deadline else 0]
 
 
 @dataclass
@@ -251,6 +344,8 @@ class TrajectoryNLP:
                 **(ipopt or {}),
             },
         }
+        self.stop = _Deadline(int(x.shape[0]), int(sum(len(b) for b in lbg)))
+        opts["iteration_callback"] = self.stop
         self.solver = ca.nlpsol(
             "stl_nlp", "ipopt", {"x": x, "p": p, "f": f, "g": ca.vertcat(*g)}, opts
         )
@@ -312,9 +407,12 @@ class TrajectoryNLP:
         lam_x0: np.ndarray | None = None,
         lam_g0: np.ndarray | None = None,
         rho_offset: float = 0.0,
+        deadline: float = math.inf,
     ) -> NLPOutcome:
         """One IPOPT run; ``rho_offset`` asks for ``rho_smooth - s >= offset``
-        (the smoothing error bound, so that ``s > 0`` proves exact robustness > 0)."""
+        (the smoothing error bound, so that ``s > 0`` proves exact robustness > 0).
+        IPOPT stops at the first iteration after ``deadline`` (``time.perf_counter``)."""
+        self.stop.deadline = deadline
         lbg = self.lbg.copy()
         if self.rho_fn is not None:
             lbg[0] = rho_offset

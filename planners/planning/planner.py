@@ -30,7 +30,13 @@ from typing import Any
 import numpy as np
 
 from planners.planning.geometry import interpolate
-from planners.planning.nlp import cached_nlp, choose_directions, choose_faces, grid_from_seed
+from planners.planning.nlp import (
+    build_estimate,
+    cached_nlp,
+    choose_directions,
+    choose_faces,
+    grid_from_seed,
+)
 from planners.planning.problem import PlanningProblem, inside_box
 from planners.planning.result import PlanResult
 from planners.planning.seeding import Candidate, SeedBuilder, beam_search, region_margin
@@ -373,6 +379,15 @@ class _Run:
         times = grid_from_seed(
             seed, obstacles, clearance, step / p.vmax, self.opt.min_points, self.opt.max_points
         )
+        # a build cannot be interrupted: a grid whose build would not fit in the time
+        # left is made coarser (the estimate comes from this formula's earlier builds)
+        estimate = build_estimate(p.formula, p.n_agents, len(times))
+        if estimate is not None and estimate > 0.8 * self.left():
+            shrink = math.sqrt(max(0.8 * self.left(), 0.0) / estimate)
+            points = max(self.opt.min_points, int((len(times) - 1) * shrink))
+            times = grid_from_seed(
+                seed, obstacles, clearance, step / p.vmax, self.opt.min_points, points
+            )
         N = len(times) - 1
         positions = [interpolate(w, times) for w in seed]
         for i in range(p.n_agents):
@@ -418,7 +433,11 @@ class _Run:
                 n_faces,
                 hessian=self.opt.hessian,
                 max_iter=self.opt.max_iter,
+                budget=0.9 * self.left(),
             )
+            if nlp is None:  # its build would not end in time
+                self.stats["nlp_skipped"] = self.stats.get("nlp_skipped", 0) + 1
+                return None
             if nlp.trivial is not None and nlp.trivial < 0:
                 return None
             offset = smooth_error_bound(p.formula, N + 1, p.n_agents, sharpness=k)
@@ -442,6 +461,7 @@ class _Run:
                     lam_x0=None if lam is None else lam[0],
                     lam_g0=None if lam is None else lam[1],
                     rho_offset=offset,
+                    deadline=self.deadline,
                 )
             except RuntimeError as exc:  # IPOPT refusing the point: record, move on
                 self.stats["nlp"].append({"source": source, "error": str(exc)[-200:]})
