@@ -28,7 +28,7 @@ import platform
 import statistics
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -225,6 +225,11 @@ def main(argv: list[str] | None = None) -> int:
         "satisfiable problems (--cases of them) or rewrites of the dataset's reference "
         "formulas (on --cases distinct problems per scenario) [auto]",
     )
+    parser.add_argument(
+        "--formula",
+        help="plan this formula (infix) on every case instead of its reference formula "
+        "(the executed plan is judged against it)",
+    )
     parser.add_argument("--timeout", type=float, default=30.0, help="planner budget, s [30]")
     parser.add_argument("--seed", type=int, default=0, help="draws and planner seed [0]")
     parser.add_argument(
@@ -248,6 +253,8 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     for name in names:
         for case in reference_cases(name, args.cases, args.seed, args.source):
+            if args.formula:
+                case = replace(case, formula=args.formula, label=f"{case.label}*")
             row = run_case(
                 case,
                 timeout=args.timeout,

@@ -265,6 +265,12 @@ class _Grammar:
                     break
         self.visited = visited or sorted(boxes)
         self.all = sorted(boxes)
+        # where robots start: the left side of an until between atoms must hold there
+        self.at_start = [
+            name
+            for name, b in boxes.items()
+            if any(b[0] < q[0] < b[1] and b[2] < q[1] < b[3] for q in world.starts)
+        ]
 
     def pick(self, items):
         return items[int(self.rng.integers(len(items)))]
@@ -295,6 +301,8 @@ class _Grammar:
             return Finally(self.draw(sub))
         if kind == "G":
             return Globally(self.draw(sub))
+        if kind in ("U", "U[a,b]") and sub == 0 and self.at_start:
+            one = Enter(self.pick(self.at_start))
         if kind == "U":
             return Until(one, other)
         if kind == "F[a,b]":
