@@ -21,7 +21,9 @@ import numpy as np
 from planners.stl import Formula, as_formula, check_syntax
 from planners.stl.parser import Regions
 
-_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+# Every pattern here is unambiguous (no two quantifiers can share a character), so
+# matching takes linear time whatever an answer holds: an LLM's text is untrusted input.
+_NUMBER = r"[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]+)?"
 
 
 class ResponseParseError(ValueError):
@@ -52,7 +54,7 @@ def _clean_lines(text: str) -> list[str]:
 
 def _labelled(text: str, label: str) -> list[tuple[int, str, str]]:
     """``(line index, suffix, value)`` of every line starting ``LABEL:`` or ``LABEL suffix:``."""
-    pattern = re.compile(rf"{label}\b\s*([^:\n]*?)\s*:\s*(.*)\Z", re.IGNORECASE)
+    pattern = re.compile(rf"{label}\b([^:\n]*):(.*)\Z", re.IGNORECASE)
     found = []
     for i, line in enumerate(_clean_lines(text)):
         m = pattern.match(line)
@@ -114,7 +116,7 @@ def extract_lifting(text: str) -> tuple[dict[str, Formula], str]:
     sentence = lifted[-1][2]
     props: dict[str, Formula] = {}
     for line in _clean_lines(text):
-        m = re.match(r"(prop_?\d+)\s*[:=]\s*(.+)$", line, re.IGNORECASE)
+        m = re.match(r"(prop_?[0-9]+)\s*[:=]\s*(.+)\Z", line, re.IGNORECASE)
         if not m:
             continue
         name, value = m.group(1), m.group(2).strip().strip("'\"").rstrip(".;,")
@@ -136,7 +138,7 @@ def extract_ratings(text: str, n: int) -> list[float]:
     ratings = [0.0] * n
     found = 0
     for line in _clean_lines(text):
-        m = re.match(rf"^(\d+)\s*[:.)]\s*({_NUMBER})\s*$", line)
+        m = re.match(rf"([0-9]+)\s*[:.)]\s*({_NUMBER})\s*\Z", line)
         if m and 1 <= int(m.group(1)) <= n:
             ratings[int(m.group(1)) - 1] = min(1.0, max(0.0, float(m.group(2))))
             found += 1
@@ -202,8 +204,9 @@ def extract_plan(
     return plans
 
 
+_SEP = r"(?:\s*,\s*|\s+)"
 _TRIPLE_LINE_RE = re.compile(
-    rf"^[\[(]?\s*({_NUMBER})\s*[,\s]\s*({_NUMBER})\s*[,\s]\s*({_NUMBER})\s*[\])]?\s*,?$"
+    rf"[\[(]?\s*({_NUMBER}){_SEP}({_NUMBER}){_SEP}({_NUMBER})(?:\s*[\])])?\s*,?\Z"
 )
 _TRIPLE_RE = re.compile(rf"[\[(]\s*({_NUMBER})\s*,\s*({_NUMBER})\s*,\s*({_NUMBER})\s*[\])]")
 

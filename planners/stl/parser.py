@@ -95,7 +95,7 @@ BINARY_WORDS = {
 TEMPORAL = (Finally, Globally, Until)
 INFINITY_WORDS = {"inf", "infinite", "infinity"}
 PREDICATES = {"enter": Enter, "not_enter": NotEnter}
-PROP_RE = re.compile(r"prop_?\d+\Z", re.IGNORECASE)
+PROP_RE = re.compile(r"prop_?[0-9]+\Z", re.IGNORECASE)
 NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 
 
@@ -151,8 +151,19 @@ class _Context:
 
 def _same_series(a: str, b: str) -> bool:
     """``room3`` and ``room13``: one numbered series, so a near spelling is no hint."""
-    ma, mb = re.fullmatch(r"(.*?)(\d+)", a), re.fullmatch(r"(.*?)(\d+)", b)
-    return bool(ma and mb and ma.group(1) == mb.group(1))
+    (stem_a, number_a), (stem_b, number_b) = _numbered(a), _numbered(b)
+    return bool(number_a and number_b and stem_a == stem_b)
+
+
+def _numbered(name: str) -> tuple[str, str]:
+    """``("room", "12")`` for ``room12``; ``(name, "")`` when it ends in no digit."""
+    stem = name.rstrip("0123456789")
+    return stem, name[len(stem) :]
+
+
+def _is_index(text: str) -> bool:
+    """An agent index: ASCII digits only (``'²'.isdigit()`` is true, but ``int('²')`` fails)."""
+    return text.isascii() and text.isdigit()
 
 
 def describe_names(names: Sequence[str]) -> str:
@@ -160,9 +171,9 @@ def describe_names(names: Sequence[str]) -> str:
     groups: dict[str, list[int]] = {}
     plain: list[str] = []
     for name in names:
-        m = re.fullmatch(r"(.*?)(\d+)", name)
-        if m and not m.group(2).startswith("0"):
-            groups.setdefault(m.group(1), []).append(int(m.group(2)))
+        stem, number = _numbered(name)
+        if number and not number.startswith("0"):
+            groups.setdefault(stem, []).append(int(number))
         else:
             plain.append(name)
     parts: list[str] = []
@@ -216,7 +227,7 @@ _TOKEN_RE = re.compile(
     r"""
     (?P<ws>\s+)
   | (?P<op><->|<=>|->|=>|&&|\|\||[&|!~()\[\],:])
-  | (?P<num>[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)
+  | (?P<num>[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?)
   | (?P<name>[A-Za-z_][A-Za-z0-9_]*)
     """,
     re.VERBOSE,
@@ -239,30 +250,30 @@ class _Tok:
 def _lex(text: str, ctx: _Context) -> list[_Tok]:
     tokens: list[_Tok] = []
     pos = 0
-    bad_run: tuple[int, str] | None = None
+    bad_start: int | None = None  # where the current run of unreadable characters began
     while pos < len(text):
         m = _TOKEN_RE.match(text, pos)
         if m is None:
-            if bad_run is None:
-                bad_run = (pos, "")
-            bad_run = (bad_run[0], bad_run[1] + text[pos])
+            if bad_start is None:
+                bad_start = pos
             pos += 1
             continue
-        if bad_run is not None:
+        if bad_start is not None:
             ctx.add(
-                f"unexpected character(s) {bad_run[1][:20]!r} at character {bad_run[0] + 1}",
-                bad_run[0],
+                f"unexpected character(s) {text[bad_start:pos][:20]!r} "
+                f"at character {bad_start + 1}",
+                bad_start,
             )
-            bad_run = None
+            bad_start = None
         kind = m.lastgroup or "ws"
         if kind != "ws":
             value = m.group()
             tokens.append(_Tok(kind, _OP_ALIASES.get(value, value), pos))
         pos = m.end()
-    if bad_run is not None:
+    if bad_start is not None:
         ctx.add(
-            f"unexpected character(s) {bad_run[1][:20]!r} at character {bad_run[0] + 1}",
-            bad_run[0],
+            f"unexpected character(s) {text[bad_start:][:20]!r} at character {bad_start + 1}",
+            bad_start,
         )
     tokens.append(_Tok("end", "", len(text)))
     return tokens
@@ -480,7 +491,7 @@ class _InfixParser:
         if self.tok.kind == "op" and self.tok.text == ",":
             self.take()
             index = self.tok
-            if index.kind != "num" or not index.text.isdigit():
+            if index.kind != "num" or not _is_index(index.text):
                 self.fail(
                     f"agent of '{head.text}' at character {head.pos + 1} must be an index "
                     f"0, 1, ..., found {index.show()}",
@@ -514,7 +525,7 @@ def _scan_atoms(tokens: list[_Tok], ctx: _Context) -> None:
             if at(i + 2, "name"):
                 region = tokens[i + 2]
                 ctx.check_region(region.text, region.pos, f"at character {region.pos + 1}")
-                if at(i + 3, "op", ",") and at(i + 4, "num") and tokens[i + 4].text.isdigit():
+                if at(i + 3, "op", ",") and at(i + 4, "num") and _is_index(tokens[i + 4].text):
                     index = tokens[i + 4]
                     ctx.check_agent(int(index.text), index.pos, f"at character {index.pos + 1}")
         elif tok.kind == "name" and PROP_RE.match(tok.text) and not at(i - 1, "op", "("):
@@ -550,7 +561,7 @@ def _parse_infix(text: str, ctx: _Context) -> Formula | None:
 # --- pre-order -------------------------------------------------------------------
 
 _PRED_TOKEN_RE = re.compile(
-    r"(?P<head>[A-Za-z_]+)\s*\(\s*(?P<region>[^(),\s]+)\s*(?:,\s*(?P<agent>[^()]*?)\s*)?\)\Z"
+    r"(?P<head>[A-Za-z_]+)\s*\(\s*(?P<region>[^(),\s]+)\s*(?:,(?P<agent>[^()]*))?\)\Z"
 )
 _OP_TOKEN_RE = re.compile(r"(?P<word>[A-Za-z_!]+)\s*(?:\[(?P<body>[^\[\]]*)\])?\Z")
 _QUOTED_RE = re.compile(r"'([^']*)'|\"([^\"]*)\"")
@@ -616,14 +627,15 @@ def _classify(token: object, index: int, ctx: _Context) -> Formula | tuple[type,
         region = m.group("region")
         agent = None
         if m.group("agent") is not None:
-            if not m.group("agent").isdigit():
+            written = m.group("agent").strip()
+            if not _is_index(written):
                 ctx.add(
-                    f"agent of '{text}' {where} must be an index 0, 1, ..., "
-                    f"found '{m.group('agent')}'",
+                    f"agent of '{text[:60]}' {where} must be an index 0, 1, ..., "
+                    f"found '{written[:20]}'",
                     index,
                 )
             else:
-                agent = int(m.group("agent"))
+                agent = int(written)
                 ctx.check_agent(agent, index, where)
         if not NAME_RE.match(region):
             ctx.add(f"'{region}' in '{text}' {where} is not a region name", index)
