@@ -6,6 +6,7 @@ make a backtracking regex explode must still be read (or refused) in moments.
 
 from __future__ import annotations
 
+import contextlib
 import time
 
 import pytest
@@ -58,10 +59,9 @@ def test_megabyte_of_hostile_text_is_read_in_bounded_time(reader, shape):
     text = HOSTILE[shape]
     for answer in (text, "STL: " + text):  # bare, and after the label the readers look for
         start = time.perf_counter()
-        try:
+        # ResponseParseError and STLSyntaxError are ValueErrors: a refusal is fine.
+        with contextlib.suppress(ValueError):
             READERS[reader](answer)
-        except ValueError:  # ResponseParseError and STLSyntaxError: a refusal is fine
-            pass
         elapsed = time.perf_counter() - start
         assert elapsed < BOUND_S, f"{reader} took {elapsed:.1f} s on {shape!r}"
 
