@@ -1,9 +1,13 @@
 """``autotamp eval`` and ``autotamp report``: the benchmark as one command.
 
 Every argument is checked before any work starts, and a bad one ends the
-command with a one-line message and exit status 2. The run writes
-``OUT/results.jsonl`` (one line per finished pair), ``OUT/episodes/`` (each
-pair's trajectories and full trace) and, at the end, the tables.
+command with a one-line message and exit status 2, as does an output
+directory that another run holds or that an earlier run filled with other
+arguments (unless ``--force``). The run writes ``OUT/results.jsonl`` (one line
+per finished pair), ``OUT/episodes/`` (each pair's trajectories and full
+trace), ``OUT/command.json`` (every run's arguments) and, at the end, the
+tables. A run with pairs that could not run (infrastructure errors), or that
+had to stop, ends with one line saying so and exit status 1.
 """
 
 from __future__ import annotations
@@ -12,11 +16,18 @@ import argparse
 import json
 import os
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
+from agents.eval.lock import DirectoryBusyError, RunLock
+from agents.eval.pool import BackendError
+from agents.eval.runner import ERROR_STREAK
+
 SCENARIOS = ("HouseWorld1", "HouseWorld2", "ChipsChallenge", "Overcooked", "Rover", "Wall")
 JOB_FUNCTION = "agents.eval.pair:run_pair"
+#: The arguments that decide what a row means: a resumed run must repeat them.
+RESULT_ARGUMENTS = ("method", "scenario", "cases", "llm", "seed", "planner_timeout", "case_timeout")
 
 
 class UsageError(Exception):
@@ -43,6 +54,17 @@ def add_eval_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--planner-timeout", type=float, default=30.0)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--no-pictures", action="store_true", help="skip the HTML pictures")
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="resume into --out even though its earlier run used other arguments",
+    )
+    parser.add_argument(
+        "--max-error-streak",
+        type=int,
+        default=ERROR_STREAK,
+        help="stop after this many pairs in a row could not run (0: never stop)",
+    )
 
 
 def _split(text: str) -> list[str]:
@@ -71,6 +93,8 @@ def build_jobs(args: argparse.Namespace) -> tuple[list[dict[str, Any]], str | No
         raise UsageError(f"--workers must be at least 1, not {args.workers}")
     if args.case_timeout <= 0:
         raise UsageError("--case-timeout must be positive")
+    if args.max_error_streak < 0:
+        raise UsageError(f"--max-error-streak must be 0 or more, not {args.max_error_streak}")
     model = None
     if args.llm:
         model = _check_llm(args.llm, args.cache)
@@ -113,35 +137,73 @@ def build_jobs(args: argparse.Namespace) -> tuple[list[dict[str, Any]], str | No
 
 def _check_llm(spec: str, cache: str | None) -> str:
     """Builds the client once here, so a bad spec or a missing key fails before any work."""
-    from agents.llm import MissingAPIKeyError, make_client
+    return str(_client(spec, cache).model)
+
+
+def _client(spec: str, cache: str | None) -> Any:
+    from agents.llm import LLMError, make_client
 
     try:
-        client = make_client(spec, cache_dir=cache)
-    except MissingAPIKeyError as error:
+        return make_client(spec, cache_dir=cache)
+    except (LLMError, ValueError, ImportError) as error:
         raise UsageError(str(error)) from None
-    except (ValueError, ImportError) as error:
-        raise UsageError(str(error)) from None
-    return str(client.model)
+
+
+def preflight(spec: str, cache: str | None) -> None:
+    """One cheap request (or a look at the replay directory) before the first pair.
+
+    A dead service then costs one failed call, not a run of retries per pair.
+    Backends without a ``ping`` (scripted ones) are not checked.
+    """
+    ping = getattr(_client(spec, cache), "ping", None)
+    if ping is not None:
+        ping()
 
 
 def run_eval(args: argparse.Namespace) -> int:
-    from agents.eval.progress import Progress
-    from agents.eval.runner import execute
-    from agents.eval.store import ResultStore
-
     try:
         jobs, _ = build_jobs(args)
     except UsageError as error:
-        print(f"autotamp eval: {error}", file=sys.stderr)
-        return 2
+        return _fail(error, 2)
     if not jobs:
-        print("autotamp eval: no pairs to run for these arguments", file=sys.stderr)
-        return 2
+        return _fail("no pairs to run for these arguments", 2)
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "command.json").write_text(json.dumps({"argv": sys.argv[1:]}, indent=1))
-    store = ResultStore(out / "results.jsonl")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        lock = RunLock(out)
+        lock.acquire()
+    except DirectoryBusyError as error:
+        return _fail(error, 2)
+    except OSError as error:
+        return _fail(f"cannot write to --out {str(out)!r}: {error.strerror or error}", 2)
+    try:
+        return _run_locked(args, jobs, out)
+    finally:
+        lock.release()
+
+
+def _run_locked(args: argparse.Namespace, jobs: list[dict[str, Any]], out: Path) -> int:
+    from agents.eval.errors import error_counts, summary
+    from agents.eval.progress import Progress
+    from agents.eval.runner import RunStopped, execute
+    from agents.eval.store import ResultStore, row_key, settled
+    from agents.llm import LLMError
+
+    try:
+        record_command(out, args)
+        store = ResultStore(out / "results.jsonl")
+        done = store.done()
+    except UsageError as error:
+        return _fail(error, 2)
+    except OSError as error:
+        return _fail(f"cannot write to --out {str(out)!r}: {error.strerror or error}", 2)
+    if args.llm and any(job["llm"] and row_key(job) not in done for job in jobs):
+        try:
+            preflight(args.llm, args.cache)
+        except (LLMError, UsageError) as error:
+            return _fail(f"the LLM backend {args.llm!r} does not answer, nothing run: {error}", 1)
     progress = Progress(len(jobs))
+    stopped = None
     try:
         execute(
             jobs,
@@ -152,18 +214,84 @@ def run_eval(args: argparse.Namespace) -> int:
             backend=args.backend,
             ray_address=args.ray_address,
             progress=progress,
+            error_streak=args.max_error_streak,
         )
-    except ImportError as error:
-        print(f"autotamp eval: {error}", file=sys.stderr)
-        return 2
+    except (ImportError, BackendError) as error:
+        return _fail(error, 2)
+    except RunStopped as error:
+        stopped = error
     except KeyboardInterrupt:
         print(
             "\ninterrupted: finished pairs are saved; rerun the same command to resume",
             file=sys.stderr,
         )
         return 130
-    print(write_report(out, pictures=not args.no_pictures))
+    try:
+        print(write_report(out, pictures=not args.no_pictures))
+    except OSError as error:
+        return _fail(f"cannot write the report into {str(out)!r}: {error}", 1)
+    wanted = {row_key(job) for job in jobs}
+    mine = [row for row in settled(store.rows()) if row_key(row) in wanted]
+    counts = error_counts(mine)
+    if stopped is not None or counts:
+        line = summary(counts, len(jobs)) if counts else "the run stopped"
+        if stopped is not None:
+            line += f"; {stopped}"
+        return _fail(f"{line}; rerun the same command to retry them", 1)
     return 0
+
+
+def record_command(out: Path, args: argparse.Namespace) -> None:
+    """Appends this run's arguments to ``OUT/command.json``; refuses other arguments.
+
+    Resuming a directory with arguments that change what its rows mean would
+    mix two experiments in one table, so it needs ``--force``.
+    """
+    path = out / "command.json"
+    runs: list[dict[str, Any]] = []
+    if path.exists():
+        try:
+            recorded = json.loads(path.read_text())
+        except ValueError:
+            recorded = None
+        if not isinstance(recorded, dict):
+            raise UsageError(f"{path} is not a run record; move it away to start afresh")
+        runs = recorded.get("runs", [recorded] if "argv" in recorded else [])
+    settings = {name: getattr(args, name) for name in RESULT_ARGUMENTS}
+    earlier = next((r["settings"] for r in reversed(runs) if "settings" in r), None)
+    if earlier is not None and earlier != settings and not args.force:
+        changed = ", ".join(
+            f"--{name.replace('_', '-')} {earlier.get(name)!r} -> {settings[name]!r}"
+            for name in RESULT_ARGUMENTS
+            if earlier.get(name) != settings[name]
+        )
+        raise UsageError(
+            f"{out} holds a run with other arguments ({changed}); use another --out, "
+            "or --force to add these pairs to it"
+        )
+    arguments = {k: v for k, v in vars(args).items() if k != "run" and _plain_json(v)}
+    runs.append(
+        {
+            "settings": settings,
+            "arguments": arguments,
+            "argv": sys.argv[1:],
+            "pid": os.getpid(),
+            "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        }
+    )
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps({"runs": runs}, indent=1))
+    os.replace(tmp, path)
+
+
+def _plain_json(value: Any) -> bool:
+    return value is None or isinstance(value, (str, int, float, bool))
+
+
+def _fail(message: object, status: int) -> int:
+    """One line on stderr, then the exit status."""
+    print(f"autotamp eval: {message}", file=sys.stderr)
+    return status
 
 
 def write_report(out: Path, *, pictures: bool = True) -> str:

@@ -6,7 +6,8 @@ result dict. ``on_result(job, result)`` is called in the parent as each job
 finishes, in completion order. A job past its time limit has its process
 killed (local) or its task cancelled (Ray) and is reported with
 ``{"error": "timeout", ...}``; a crashed worker is replaced and its job
-reported as failed. Neither stops the run.
+reported with ``error_kind`` ``"worker_crash"``, as are exceptions of the
+infrastructure (see :mod:`agents.eval.errors`). Neither stops the run.
 """
 
 from __future__ import annotations
@@ -21,9 +22,15 @@ from collections.abc import Callable, Iterable
 from multiprocessing.connection import wait
 from typing import Any
 
+from agents.eval.errors import error_kind
+
 Job = dict[str, Any]
 Result = dict[str, Any]
 OnResult = Callable[[Job, Result], None]
+
+
+class BackendError(RuntimeError):
+    """The parallel backend itself could not start (e.g. an unreachable Ray cluster)."""
 
 
 def resolve(path: str) -> Callable[[Job], Result]:
@@ -38,10 +45,18 @@ def call(path: str, job: Job) -> Result:
     try:
         return resolve(path)(job)
     except Exception as error:
-        return {
+        result = {
             "error": f"{type(error).__name__}: {error}",
             "traceback": traceback.format_exc(limit=8),
         }
+        kind = error_kind(error)
+        if kind is not None:
+            result["error_kind"] = kind
+        return result
+
+
+def crash_result(detail: str) -> Result:
+    return {"error": f"worker crashed ({detail})", "error_kind": "worker_crash"}
 
 
 def timeout_result(seconds: float) -> Result:
@@ -122,7 +137,7 @@ def run_local(
                     code = w.proc.exitcode
                     w.kill()
                     pool[i] = _Worker(ctx, path)
-                    on_result(job, {"error": f"worker crashed (exit code {code})"})
+                    on_result(job, crash_result(f"exit code {code}"))
                 elif time.monotonic() >= w.deadline:
                     w.kill()
                     pool[i] = _Worker(ctx, path)
@@ -156,10 +171,15 @@ def run_ray(
     started_here = not ray.is_initialized()
     if started_here:
         options = {"include_dashboard": False, "log_to_driver": False, **(init_options or {})}
-        if address:
-            ray.init(address=address, **options)
-        else:
-            ray.init(num_cpus=workers, **options)
+        try:
+            if address:
+                ray.init(address=address, **options)
+            else:
+                ray.init(num_cpus=workers, **options)
+        except Exception as error:  # Ray raises several types for an unreachable cluster
+            where = f"the Ray cluster at {address}" if address else "a local Ray instance"
+            first = (str(error).strip().splitlines() or [type(error).__name__])[0]
+            raise BackendError(f"cannot start or reach {where}: {first[:300]}") from None
     remote = ray.remote(num_cpus=1, max_retries=0)(call)
     pending = deque(jobs)
     running: dict[Any, tuple[Job, float]] = {}
@@ -178,8 +198,8 @@ def run_ray(
                 job, _ = running.pop(ref)
                 try:
                     result = ray.get(ref)
-                except Exception as error:  # a worker died or the task was cancelled
-                    result = {"error": f"{type(error).__name__}: {error}"}
+                except Exception as error:  # the worker died: ``call`` catches the rest
+                    result = crash_result(f"{type(error).__name__}: {str(error)[:300]}")
                 on_result(job, result)
             if timeout:
                 for ref, (job, deadline) in list(running.items()):

@@ -1,4 +1,4 @@
-"""A one-line progress bar: done/total, success so far, ETA and cost so far."""
+"""A one-line progress bar: done/total, success so far, errors, ETA and cost so far."""
 
 from __future__ import annotations
 
@@ -26,17 +26,22 @@ class Progress:
         self.successes = 0
         self.finished = 0
         self.cost = 0.0
+        self.errors = 0
         self.stream = stream or sys.stderr
         self.every = every
         self.start = time.monotonic()
         self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
 
-    def update(self, success: bool, cost: float | None) -> None:
+    def update(self, success: bool, cost: float | None, *, error: bool = False) -> None:
+        """One more pair finished; an ``error`` pair does not count in the success rate."""
         self.done += 1
-        self.finished += 1
-        self.successes += bool(success)
+        if error:
+            self.errors += 1
+        else:
+            self.finished += 1
+            self.successes += bool(success)
         self.cost += cost or 0.0
-        if self.tty or self.finished % self.every == 0 or self.done == self.total:
+        if self.tty or (self.finished + self.errors) % self.every == 0 or self.done == self.total:
             self.draw()
 
     def line(self) -> str:
@@ -46,9 +51,11 @@ class Progress:
         rate = 100.0 * self.successes / self.finished if self.finished else 0.0
         elapsed = time.monotonic() - self.start
         remaining = self.total - self.done
-        eta = elapsed / self.finished * remaining if self.finished else 0.0
+        ran = self.finished + self.errors
+        eta = elapsed / ran * remaining if ran else 0.0
+        errors = f"  errors {self.errors}" if self.errors else ""
         return (
-            f"[{bar}] {self.done}/{self.total}  success {rate:.1f}%  "
+            f"[{bar}] {self.done}/{self.total}  success {rate:.1f}%{errors}  "
             f"ETA {_duration(eta)}  cost ${self.cost:.2f}"
         )
 

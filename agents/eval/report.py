@@ -3,6 +3,8 @@
 Success rates come with their counts and a 95% Wilson score interval (it
 stays inside [0, 1] and behaves at 0% and 100%, where the normal
 approximation does not). Rows are (model, method) pairs in the paper's order.
+Pairs that could not run (infrastructure errors, :mod:`agents.eval.errors`)
+are not results: they are left out of the rates and counted beside them.
 """
 
 from __future__ import annotations
@@ -15,6 +17,9 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+from agents.eval.errors import is_error
+from agents.eval.store import settled
 
 TABLES = {
     "Table I: single-agent scenarios": ("HouseWorld1", "HouseWorld2", "ChipsChallenge"),
@@ -61,24 +66,30 @@ class Cell:
     cost_usd: float = 0.0
     unpriced: int = 0
     time_s: float = 0.0
+    errors: int = 0
 
     @property
     def rate(self) -> float:
         return self.successes / self.n if self.n else float("nan")
 
     def text(self) -> str:
+        missing = f", {self.errors} missing (errors)" if self.errors else ""
         if not self.n:
-            return "-"
+            return f"-{missing}"
         lo, hi = wilson_interval(self.successes, self.n)
-        return f"{100 * self.rate:.1f}% ({self.successes}/{self.n}) [{100 * lo:.1f}-{100 * hi:.1f}]"
+        rate = f"{100 * self.rate:.1f}% ({self.successes}/{self.n})"
+        return f"{rate} [{100 * lo:.1f}-{100 * hi:.1f}]{missing}"
 
 
 class Report:
     def __init__(self, rows: Iterable[dict[str, Any]]):
         self.cells: dict[tuple[str, str, str], Cell] = defaultdict(Cell)
-        for row in rows:
+        for row in settled(rows):
             key = (str(row.get("model") or "-"), str(row["method"]), str(row["scenario"]))
             cell = self.cells[key]
+            if is_error(row):
+                cell.errors += 1
+                continue
             cell.n += 1
             cell.successes += bool(row.get("success"))
             cost = row.get("cost_usd")
@@ -115,6 +126,8 @@ class Report:
         for model, method in self.row_keys():
             cells = [c for (mo, me, _), c in self.cells.items() if (mo, me) == (model, method)]
             n = sum(c.n for c in cells)
+            if not n:
+                continue
             cost = sum(c.cost_usd for c in cells)
             unpriced = sum(c.unpriced for c in cells)
             shown = f"{cost:.4f}" + (f" (+{unpriced} unpriced)" if unpriced else "")
@@ -140,6 +153,13 @@ class Report:
             parts.append(_markdown_table(self.table(present)))
             notes = ", ".join(f"{s}: {SCENARIO_NOTES[s]}" for s in present)
             parts.append(f"\nSuccess rate (successes/cases) [95% Wilson interval]. {notes}.\n")
+        errors = sum(c.errors for c in self.cells.values())
+        if errors:
+            parts.append(
+                f"{errors} pair{'s' if errors > 1 else ''} could not run (infrastructure "
+                "errors, 'missing' above): not counted in the rates; rerun the same command "
+                "to retry them.\n"
+            )
         parts.append("## Cost and time per method\n")
         parts.append(_markdown_table(self.costs()))
         return "\n".join(parts)
@@ -163,6 +183,7 @@ class Report:
                 "ci_high",
                 "cost_usd",
                 "mean_time_s",
+                "errors",
             ]
         )
         for (model, method, scenario), cell in sorted(self.cells.items()):
@@ -178,7 +199,8 @@ class Report:
                     f"{lo:.4f}",
                     f"{hi:.4f}",
                     f"{cell.cost_usd:.6f}",
-                    f"{cell.time_s / cell.n:.3f}",
+                    f"{cell.time_s / cell.n:.3f}" if cell.n else "nan",
+                    cell.errors,
                 ]
             )
         paths["csv"].write_text(buffer.getvalue())

@@ -10,15 +10,33 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
+
+from agents.eval.errors import is_error
 
 KEY_FIELDS = ("method", "scenario", "case", "model")
 
 
 def row_key(row: dict[str, Any]) -> tuple:
     return tuple(row.get(f) for f in KEY_FIELDS)
+
+
+def settled(rows: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One row per pair: its result if it has one, else its latest error.
+
+    A pair that errored and was rerun has both rows in the file; only the
+    result counts. Duplicate results (from runs that shared a directory before
+    it was locked) count once: the first one.
+    """
+    chosen: dict[tuple, dict[str, Any]] = {}
+    for row in rows:
+        key = row_key(row)
+        kept = chosen.get(key)
+        if kept is None or is_error(kept):
+            chosen[key] = row
+    return list(chosen.values())
 
 
 class ResultStore:
@@ -49,7 +67,8 @@ class ResultStore:
                     raise ValueError(f"{self.path}:{number}: not a JSON line ({error})") from None
 
     def done(self) -> set[tuple]:
-        return {row_key(row) for row in self.rows()}
+        """Keys of the pairs with a result; pairs with only errors are to be run again."""
+        return {row_key(row) for row in self.rows() if not is_error(row)}
 
     def append(self, row: dict[str, Any]) -> None:
         line = (json.dumps(row, sort_keys=True, default=_plain) + "\n").encode()

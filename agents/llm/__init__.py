@@ -9,6 +9,8 @@ Backends are imported only when built, so no SDK loads unless used.
 """
 
 from agents.llm.base import (
+    MAX_ANSWER_CHARS,
+    BadResponseError,
     Completion,
     LLMClient,
     LLMError,
@@ -18,6 +20,7 @@ from agents.llm.base import (
     Request,
     Scores,
     ScoringUnsupportedError,
+    ServiceError,
     make_request,
 )
 from agents.llm.cache import CachedClient
@@ -40,8 +43,10 @@ def __getattr__(name: str):
 
 
 __all__ = [
+    "MAX_ANSWER_CHARS",
     "PRICES",
     "AnthropicClient",
+    "BadResponseError",
     "CachedClient",
     "Completion",
     "LLMClient",
@@ -54,6 +59,7 @@ __all__ = [
     "Scores",
     "ScoringUnsupportedError",
     "ScriptedClient",
+    "ServiceError",
     "cost_usd",
     "make_client",
     "make_request",

@@ -7,6 +7,8 @@ plugs in without the method knowing which.
 
 from __future__ import annotations
 
+import math
+import re
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from typing import Any, Protocol, runtime_checkable
@@ -96,8 +98,28 @@ class LogprobScorer(Protocol):
     def score(self, prompt: str, continuations: Sequence[str]) -> Scores: ...
 
 
+#: The longest answer a client accepts, in characters (a runaway or hostile server's
+#: answer goes no further: not into a parser, a cache entry or a results row).
+MAX_ANSWER_CHARS = 1_000_000
+
+
 class LLMError(RuntimeError):
     """A request that could not be answered; the message says why."""
+
+
+class ServiceError(LLMError):
+    """The service refused the request, or could not be reached through every retry.
+
+    ``status`` is the last HTTP status, or None when no answer came at all.
+    """
+
+    def __init__(self, message: str, status: int | None = None):
+        super().__init__(message)
+        self.status = status
+
+
+class BadResponseError(LLMError):
+    """The service answered, but not with a well-formed answer (or with one too large)."""
 
 
 class MissingAPIKeyError(LLMError):
@@ -162,3 +184,58 @@ def scores_text(continuations: Sequence[str], logprobs: Sequence[float]) -> str:
     """The readable form of scores kept in traces: one ``continuation: log p`` line each."""
     pairs = zip(continuations, logprobs, strict=True)
     return "\n".join(f"{c.strip()}: {lp:.4f}" for c, lp in pairs)
+
+
+# A header name, what joins it to its value (": ", "=", '": "'), then the value: the
+# quantifiers cannot overlap, so the scan stays linear on hostile bodies.
+_SECRET_FIELD = re.compile(
+    r"(authorization|x-api-key|api[-_]?key)([\"']?\s{0,3}[:=]\s{0,3}[\"']?)"
+    r"((?:bearer\s{1,3})?)[^\s\"',;}]*",
+    re.IGNORECASE,
+)
+
+
+def redact(text: str, *secrets: str | None) -> str:
+    """``text`` without the given secrets or any Authorization / x-api-key value.
+
+    For server error bodies before they go into an error message: a proxy or a
+    misconfigured server may echo the request's headers back.
+    """
+    for secret in secrets:
+        if secret:
+            text = text.replace(secret, "[redacted]")
+    return _SECRET_FIELD.sub(lambda m: f"{m.group(1)}{m.group(2)}{m.group(3)}[redacted]", text)
+
+
+def short(text: str, limit: int = 200) -> str:
+    """One line of at most ``limit`` characters, for an error message."""
+    line = " ".join(text.split())
+    return line if len(line) <= limit else line[: limit - 3] + "..."
+
+
+def token_count(value: Any, field: str) -> int:
+    """A usage count from a server's answer, which may be missing, a float or a string."""
+    if value is None:
+        return 0
+    if isinstance(value, bool):
+        raise BadResponseError(f"token count {field} is a boolean")
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise BadResponseError(f"token count {field} is {short(repr(value), 40)}") from None
+    if not math.isfinite(number) or number < 0 or number != int(number):
+        raise BadResponseError(f"token count {field} is {short(repr(value), 40)}")
+    return int(number)
+
+
+def answer_text(value: Any) -> str:
+    """The answer's text, checked: a string (None counts as empty) within MAX_ANSWER_CHARS."""
+    if value is None:
+        return ""
+    if not isinstance(value, str):
+        raise BadResponseError(f"the answer's text is a {type(value).__name__}, not a string")
+    if len(value) > MAX_ANSWER_CHARS:
+        raise BadResponseError(
+            f"the answer has {len(value):,} characters, more than the cap of {MAX_ANSWER_CHARS:,}"
+        )
+    return value

@@ -90,6 +90,19 @@ class CachedClient:
             return (self.root / _slug(self.model) / "scores").is_dir()
         return bool(getattr(self.client, "can_score", False))
 
+    def ping(self) -> None:
+        """Replaying: the model's folder holds answers; recording: the wrapped client's ping."""
+        if self.mode == "record" and self.client is not None:
+            ping = getattr(self.client, "ping", None)
+            if ping is not None:
+                ping()
+            return
+        folder = self.root / _slug(self.model)
+        if not folder.is_dir() or next(folder.glob("*.json"), None) is None:
+            raise ReplayMissError(
+                f"replay directory {str(self.root)!r} holds no recorded answers of {self.model}"
+            )
+
     def path_for(self, request: Request | ScoreRequest) -> Path:
         folder = self.root / _slug(self.model)
         if isinstance(request, ScoreRequest):

@@ -1,9 +1,12 @@
 """Any server speaking the OpenAI chat-completions protocol: llama.cpp, vLLM, Ollama, hosted.
 
 Uses only the standard library, so local models need no extra package. Retries
-with exponential backoff on 429, 5xx and timeouts. The key (argument or
-``OPENAI_API_KEY``; local servers usually need none) goes only into the
-request header.
+with exponential backoff on 429, 5xx, timeouts and bodies cut short. Every
+other misbehaviour of a server (a body that is not UTF-8 JSON, fields of the
+wrong type, an answer over ``MAX_ANSWER_CHARS``) is a :class:`BadResponseError`.
+The key (argument or ``OPENAI_API_KEY``; local servers usually need none)
+goes only into the request header, and is cut out of any error body quoted
+in a message.
 
 ``score`` gives SayCan its token log-likelihoods through the completions
 endpoint with ``echo`` and ``logprobs`` (vLLM serves it; many servers and
@@ -13,6 +16,7 @@ raises :class:`ScoringUnsupportedError`, so callers fall back once.
 
 from __future__ import annotations
 
+import http.client
 import json
 import os
 import time
@@ -22,26 +26,28 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from agents.llm.base import (
+    MAX_ANSWER_CHARS,
+    BadResponseError,
     Completion,
-    LLMError,
     Message,
     Scores,
     ScoringUnsupportedError,
+    ServiceError,
+    answer_text,
     make_request,
     make_score_request,
+    redact,
     scores_text,
+    short,
+    token_count,
 )
 from agents.llm.pricing import cost_usd
 
 RETRY_STATUS = {408, 409, 429, 500, 502, 503, 504, 529}
 #: Answers to a scoring request that mean "this server cannot score", not "try again".
 UNSUPPORTED_STATUS = {400, 404, 405, 422, 501}
-
-
-class _HTTPFailure(LLMError):
-    def __init__(self, message: str, status: int | None):
-        super().__init__(message)
-        self.status = status
+#: Largest body read from a server: the answer cap plus room for JSON escapes and fields.
+MAX_BODY_BYTES = 4 * MAX_ANSWER_CHARS + 65536
 
 
 class OpenAICompatibleClient:
@@ -91,10 +97,16 @@ class OpenAICompatibleClient:
         data = self._post("/chat/completions", body)
         latency = time.perf_counter() - start
         try:
-            text = data["choices"][0]["message"]["content"] or ""
+            content = data["choices"][0]["message"]["content"]
         except (KeyError, IndexError, TypeError):
-            raise LLMError(f"malformed chat-completions response: {str(data)[:200]}") from None
-        return self._reply(Completion, data, text, latency)
+            shown = short(redact(json.dumps(data), self._key))
+            raise BadResponseError(f"malformed chat-completions answer: {shown}") from None
+        return self._reply(Completion, data, answer_text(content), latency)
+
+    def ping(self) -> None:
+        """One one-token request with one retry: is the server up and serving the model?"""
+        body = {"model": self.model, "messages": [{"role": "user", "content": "ping"}]}
+        self._post("/chat/completions", {**body, "max_tokens": 1}, retries=1)
 
     def score(self, prompt: str, continuations: Sequence[str]) -> Scores:
         """Sum of the token log-probabilities of each continuation after ``prompt``."""
@@ -114,7 +126,7 @@ class OpenAICompatibleClient:
         try:
             data = self._post("/completions", body)
             logprobs = _continuation_logprobs(data, len(request.prompt), texts)
-        except _HTTPFailure as error:
+        except ServiceError as error:
             if error.status not in UNSUPPORTED_STATUS:
                 raise
             self.can_score = False
@@ -131,41 +143,71 @@ class OpenAICompatibleClient:
     ) -> Completion:
         """The answer with its token counts and cost, from the server's ``usage``."""
         usage = data.get("usage") or {}
-        n_in = int(usage.get("prompt_tokens", 0))
-        n_out = int(usage.get("completion_tokens", 0))
+        if not isinstance(usage, dict):
+            raise BadResponseError(f"'usage' is a {type(usage).__name__}, not an object")
+        n_in = token_count(usage.get("prompt_tokens"), "prompt_tokens")
+        n_out = token_count(usage.get("completion_tokens"), "completion_tokens")
+        model = data.get("model")
         return kind(
             text=text,
             input_tokens=n_in,
             output_tokens=n_out,
-            model=data.get("model") or self.model,
+            model=model if isinstance(model, str) and model else self.model,
             latency_s=latency,
             cost_usd=cost_usd(self.model, n_in, n_out, self._prices),
             **extra,
         )
 
-    def _post(self, path: str, body: dict) -> dict:
+    def _post(self, path: str, body: dict, retries: int | None = None) -> dict:
+        """The server's JSON object for ``body``, retrying what may pass; raises LLMError kinds."""
         headers = {"Content-Type": "application/json"}
         if self._key:
             headers["Authorization"] = f"Bearer {self._key}"
         payload = json.dumps(body).encode()
+        where = f"{self.base_url}{path}"
         last, status = "", None
-        for attempt in range(self.max_retries + 1):
+        for attempt in range((self.max_retries if retries is None else retries) + 1):
             if attempt:
                 time.sleep(self.backoff_s * 2 ** (attempt - 1))
-            req = urllib.request.Request(self.base_url + path, payload, headers, method="POST")
+            req = urllib.request.Request(where, payload, headers, method="POST")
             try:
                 with urllib.request.urlopen(req, timeout=self.timeout) as response:
-                    return json.loads(response.read().decode())
+                    raw = _read_capped(response)
             except urllib.error.HTTPError as error:
-                last = f"HTTP {error.code}: {error.read()[:200].decode(errors='replace')}"
-                status = error.code
+                detail = error.read(2000).decode(errors="replace")
+                last, status = f"HTTP {error.code}: {short(redact(detail, self._key))}", error.code
                 if error.code not in RETRY_STATUS:
                     break
-            except (urllib.error.URLError, TimeoutError, ConnectionError) as error:
-                last, status = f"{type(error).__name__}: {error}", None
-            except json.JSONDecodeError as error:
-                raise LLMError(f"{self.base_url}{path} did not answer JSON: {error}") from None
-        raise _HTTPFailure(f"request to {self.base_url}{path} failed: {last}", status)
+                continue
+            except (urllib.error.URLError, http.client.HTTPException, OSError) as error:
+                # refused, reset, timed out, or a body cut short (IncompleteRead): may pass
+                reason = getattr(error, "reason", error)
+                last, status = f"{type(error).__name__}: {short(str(reason))}", None
+                continue
+            return self._decode(raw, where)
+        raise ServiceError(f"request to {where} failed: {last}", status)
+
+    def _decode(self, raw: bytes, where: str) -> dict:
+        if len(raw) > MAX_BODY_BYTES:
+            raise BadResponseError(f"{where} answered more than {MAX_BODY_BYTES:,} bytes")
+        try:
+            data = json.loads(raw.decode("utf-8"))
+        except UnicodeDecodeError:
+            raise BadResponseError(f"{where} answered a body that is not UTF-8") from None
+        except json.JSONDecodeError as error:
+            raise BadResponseError(f"{where} did not answer JSON ({error.msg})") from None
+        if not isinstance(data, dict):
+            raise BadResponseError(f"{where} answered a JSON {type(data).__name__}, not an object")
+        return data
+
+
+def _read_capped(response: http.client.HTTPResponse) -> bytes:
+    """The body, at most MAX_BODY_BYTES + 1 of it; IncompleteRead when it was cut short."""
+    if response.length is None:  # chunked: read up to the cap
+        return response.read(MAX_BODY_BYTES + 1)
+    if response.length > MAX_BODY_BYTES:  # refused by its announced size, never read
+        raise BadResponseError(f"the server announced a body of {response.length:,} bytes")
+    return response.read()  # raises IncompleteRead if the connection closes early
 
 
 def _continuation_logprobs(data: dict, prefix: int, texts: list[str]) -> list[float]:

@@ -8,11 +8,25 @@ import time
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
 
-class FakeServer:
-    """Serves queued ``(status, json_body[, delay_s])`` answers on 127.0.0.1, recording requests."""
+class Raw(bytes):
+    """A body sent as these bytes, not as JSON."""
 
-    def __init__(self):
+
+class Truncated(bytes):
+    """A body whose Content-Length promises more than these bytes: the connection then closes."""
+
+
+class FakeServer:
+    """Serves queued ``(status, body[, delay_s])`` answers on 127.0.0.1, recording requests.
+
+    ``body`` is JSON data, :class:`Raw` or :class:`Truncated` bytes, or a function
+    of the recorded request (path, headers, body) returning one of those.
+    With ``default`` set, an empty queue answers with it instead of a 500.
+    """
+
+    def __init__(self, default: tuple | None = None):
         self.answers: list[tuple] = []
+        self.default = default
         self.requests: list[dict] = []
         server = self
 
@@ -20,18 +34,23 @@ class FakeServer:
             def do_POST(self):
                 length = int(self.headers.get("Content-Length", 0))
                 body = json.loads(self.rfile.read(length) or b"{}")
-                server.requests.append(
-                    {"path": self.path, "headers": dict(self.headers), "body": body}
-                )
-                status, answer, *delay = server.answers.pop(0) if server.answers else (500, {})
+                request = {"path": self.path, "headers": dict(self.headers), "body": body}
+                server.requests.append(request)
+                fallback = server.default or (500, {})
+                status, answer, *delay = server.answers.pop(0) if server.answers else fallback
                 if delay:
                     time.sleep(delay[0])
-                payload = json.dumps(answer).encode()
+                if callable(answer):
+                    answer = answer(request)
+                payload = answer if isinstance(answer, bytes) else json.dumps(answer).encode()
+                promised = len(payload) + (1000 if isinstance(answer, Truncated) else 0)
                 self.send_response(status)
                 self.send_header("Content-Type", "application/json")
-                self.send_header("Content-Length", str(len(payload)))
+                self.send_header("Content-Length", str(promised))
                 self.end_headers()
                 self.wfile.write(payload)
+                if isinstance(answer, Truncated):
+                    self.close_connection = True
 
             def log_message(self, *args):
                 pass
