@@ -6,9 +6,11 @@ Local model:   python examples/autotamp_agent.py --llm openai:http://127.0.0.1:8
 """
 
 import argparse
+import sys
 
 from agents import make_agent
 from agents.episode import make_env, run_episode
+from agents.llm import LLMError
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument("--llm", default="anthropic:claude-sonnet-4-5")
@@ -17,8 +19,12 @@ parser.add_argument("--scenario", default="HouseWorld2")
 parser.add_argument("--case", type=int, default=0)
 args = parser.parse_args()
 
-agent = make_agent(args.method, llm=args.llm)
-outcome = run_episode(agent, make_env(args.scenario, agent), case=args.case)
+try:
+    agent = make_agent(args.method, llm=args.llm)
+    outcome = run_episode(agent, make_env(args.scenario, agent), case=args.case)
+except (LLMError, ValueError, ImportError) as error:  # no key, a bad spec, a dead service
+    print(f"autotamp_agent.py: {error}", file=sys.stderr)
+    sys.exit(2)
 
 for event in agent.trace:  # everything the method did, in order
     if event["kind"] == "llm":

@@ -44,6 +44,11 @@ def add_eval_arguments(parser: argparse.ArgumentParser) -> None:
         "--llm", help="anthropic:MODEL, openai:URL#MODEL, replay:DIR, scripted:FILE"
     )
     parser.add_argument("--cache", help="record every LLM answer in this directory (replayable)")
+    parser.add_argument(
+        "--llm-retries",
+        type=int,
+        help="retries of a failed LLM request, with exponential backoff (default: 6)",
+    )
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--backend", choices=("local", "ray"), default="local")
     parser.add_argument("--ray-address", help="a running Ray cluster (default: start a local one)")
@@ -93,6 +98,8 @@ def build_jobs(args: argparse.Namespace) -> tuple[list[dict[str, Any]], str | No
         raise UsageError(f"--workers must be at least 1, not {args.workers}")
     if args.case_timeout <= 0:
         raise UsageError("--case-timeout must be positive")
+    if args.llm_retries is not None and args.llm_retries < 0:
+        raise UsageError(f"--llm-retries must be 0 or more, not {args.llm_retries}")
     if args.max_error_streak < 0:
         raise UsageError(f"--max-error-streak must be 0 or more, not {args.max_error_streak}")
     model = None
@@ -127,6 +134,7 @@ def build_jobs(args: argparse.Namespace) -> tuple[list[dict[str, Any]], str | No
                         "model": model if uses_llm else None,
                         "llm": args.llm if uses_llm else None,
                         "cache": args.cache if uses_llm else None,
+                        "llm_retries": args.llm_retries if uses_llm else None,
                         "out": args.out,
                         "seed": args.seed,
                         "planner_timeout": args.planner_timeout,

@@ -44,7 +44,9 @@ def run_pair(job: dict[str, Any]) -> dict[str, Any]:
 
     llm = None
     if job.get("llm"):
-        llm = make_client(job["llm"], cache_dir=job.get("cache"))
+        llm = make_client(
+            job["llm"], cache_dir=job.get("cache"), max_retries=job.get("llm_retries")
+        )
     agent = make_agent(
         job["method"],
         llm=llm,

@@ -15,6 +15,7 @@ from __future__ import annotations
 import contextlib
 import importlib
 import multiprocessing
+import socket
 import time
 import traceback
 from collections import deque
@@ -31,6 +32,19 @@ OnResult = Callable[[Job, Result], None]
 
 class BackendError(RuntimeError):
     """The parallel backend itself could not start (e.g. an unreachable Ray cluster)."""
+
+
+def _check_reachable(address: str, timeout: float = 5.0) -> None:
+    """Fails fast on a cluster address nothing listens on (Ray itself retries for minutes)."""
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not sep or not port.isdigit():
+        return  # "auto", or a form Ray resolves itself
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout).close()
+    except OSError as error:
+        raise BackendError(
+            f"cannot reach the Ray cluster at {address}: {error.strerror or error}"
+        ) from None
 
 
 def resolve(path: str) -> Callable[[Job], Result]:
@@ -171,6 +185,8 @@ def run_ray(
     started_here = not ray.is_initialized()
     if started_here:
         options = {"include_dashboard": False, "log_to_driver": False, **(init_options or {})}
+        if address:
+            _check_reachable(address)
         try:
             if address:
                 ray.init(address=address, **options)

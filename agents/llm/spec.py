@@ -14,14 +14,19 @@ from agents.llm.base import LLMClient
 SPEC_FORMS = "anthropic:MODEL, openai:URL#MODEL, replay:DIR[#MODEL], scripted:FILE"
 
 
-def make_client(spec: str | LLMClient, *, cache_dir: str | None = None) -> LLMClient:
-    """The client a spec names; with ``cache_dir``, wrapped in a recording cache."""
+def make_client(
+    spec: str | LLMClient, *, cache_dir: str | None = None, max_retries: int | None = None
+) -> LLMClient:
+    """The client a spec names; with ``cache_dir``, wrapped in a recording cache.
+
+    ``max_retries`` overrides a network client's retries of transient failures.
+    """
     if not isinstance(spec, str):
         if not hasattr(spec, "complete"):
             raise ValueError(f"an LLM must be a client object or a spec string ({SPEC_FORMS})")
         client = spec
     else:
-        client = _from_string(spec)
+        client = _from_string(spec, {} if max_retries is None else {"max_retries": max_retries})
     if cache_dir is not None and not _is_replay(client):
         from agents.llm.cache import CachedClient
 
@@ -33,21 +38,21 @@ def _is_replay(client: object) -> bool:
     return getattr(client, "mode", None) == "replay"
 
 
-def _from_string(spec: str) -> LLMClient:
+def _from_string(spec: str, network: dict) -> LLMClient:
     kind, sep, rest = spec.partition(":")
     if not sep or not rest:
         raise ValueError(f"malformed LLM spec {spec!r}; expected one of: {SPEC_FORMS}")
     if kind == "anthropic":
         from agents.llm.anthropic_client import AnthropicClient
 
-        return AnthropicClient(rest)
+        return AnthropicClient(rest, **network)
     if kind == "openai":
         url, hash_, model = rest.rpartition("#")
         if not hash_ or not url or not model:
             raise ValueError(f"malformed LLM spec {spec!r}; expected openai:URL#MODEL")
         from agents.llm.openai_client import OpenAICompatibleClient
 
-        return OpenAICompatibleClient(url, model)
+        return OpenAICompatibleClient(url, model, **network)
     if kind == "replay":
         directory, _, model = rest.partition("#")
         from agents.llm.cache import CachedClient

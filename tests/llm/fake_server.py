@@ -24,7 +24,7 @@ class FakeServer:
     With ``default`` set, an empty queue answers with it instead of a 500.
     """
 
-    def __init__(self, default: tuple | None = None):
+    def __init__(self, default: tuple | None = None, port: int = 0):
         self.answers: list[tuple] = []
         self.default = default
         self.requests: list[dict] = []
@@ -55,7 +55,7 @@ class FakeServer:
             def log_message(self, *args):
                 pass
 
-        self.httpd = ThreadingHTTPServer(("127.0.0.1", 0), Handler)
+        self.httpd = ThreadingHTTPServer(("127.0.0.1", port), Handler)
         self.url = f"http://127.0.0.1:{self.httpd.server_address[1]}"
         self.thread = threading.Thread(target=self.httpd.serve_forever, daemon=True)
 
