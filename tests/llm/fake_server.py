@@ -20,7 +20,8 @@ class FakeServer:
     """Serves queued ``(status, body[, delay_s])`` answers on 127.0.0.1, recording requests.
 
     ``body`` is JSON data, :class:`Raw` or :class:`Truncated` bytes, or a function
-    of the recorded request (path, headers, body) returning one of those.
+    of the recorded request (path, headers, body) returning one of those, or a
+    ``(status, body)`` pair.
     With ``default`` set, an empty queue answers with it instead of a 500.
     """
 
@@ -42,6 +43,8 @@ class FakeServer:
                     time.sleep(delay[0])
                 if callable(answer):
                     answer = answer(request)
+                    if isinstance(answer, tuple):  # the function chose the status too
+                        status, answer = answer
                 payload = answer if isinstance(answer, bytes) else json.dumps(answer).encode()
                 promised = len(payload) + (1000 if isinstance(answer, Truncated) else 0)
                 self.send_response(status)
