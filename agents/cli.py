@@ -15,6 +15,7 @@ from collections.abc import Sequence
 BENCHMARKS = {
     "planner": ("agents.bench.planner", "the STL planner on each scenario's reference tasks"),
     "env": ("agents.bench.env", "simulation speed of the environments"),
+    "limits": ("agents.bench.limits", "the planner's time and memory on very large problems"),
 }
 
 

@@ -316,7 +316,11 @@ class AutoTAMPParallelEnv(ParallelEnv):
             if i in by_index:
                 try:
                     plan = read_plan(
-                        by_index[i], name, task.starts[i], max_waypoints=self.max_waypoints
+                        by_index[i],
+                        name,
+                        task.starts[i],
+                        max_waypoints=self.max_waypoints,
+                        horizon=self.scenario.plan_horizon(task),
                     )
                 except PlanError as exc:
                     if self.strict:

@@ -27,6 +27,12 @@ START_TOLERANCE = 0.01
 #: Relative slack on vmax before a segment counts as too fast (rounding in plans).
 SPEED_TOLERANCE = 1e-6
 
+#: A plan ending later than this many times the time limit (or horizon) is refused
+#: before it is simulated: simulating it would cost time and memory in proportion
+#: to its length (t = 1e7 s is 89 GiB of samples), for a verdict known in advance.
+#: A plan somewhat past the limit is executed and fails on the limit, with feedback.
+MAX_TIME_FACTOR = 10.0
+
 
 class PlanError(ValueError):
     """A plan that cannot be executed; the message names the agent and the problem."""
@@ -42,9 +48,18 @@ def _fmt(x: float) -> str:
 
 
 def read_plan(
-    raw: Any, agent: str, start: Point, *, max_waypoints: int = MAX_WAYPOINTS
+    raw: Any,
+    agent: str,
+    start: Point,
+    *,
+    max_waypoints: int = MAX_WAYPOINTS,
+    horizon: float | None = None,
 ) -> np.ndarray:
-    """The plan as a float ``(N, 3)`` array with its start row, or a :class:`PlanError`."""
+    """The plan as a float ``(N, 3)`` array with its start row, or a :class:`PlanError`.
+
+    With ``horizon`` (the time limit, or the scenario's horizon), a plan ending
+    after ``MAX_TIME_FACTOR`` times it is refused here, before any simulation.
+    """
     try:
         arr = np.array(raw, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -76,6 +91,13 @@ def read_plan(
             agent,
             f"the first waypoint ({_fmt(arr[0, 0])}, {_fmt(arr[0, 1])}) at t=0 is not "
             f"the start ({_fmt(start[0])}, {_fmt(start[1])})",
+        )
+    if horizon is not None and arr[-1, 2] > MAX_TIME_FACTOR * horizon:
+        raise PlanError(
+            agent,
+            f"the plan ends at t={_fmt(arr[-1, 2])} s, far past the time limit of "
+            f"{_fmt(horizon)} s (plans ending after {_fmt(MAX_TIME_FACTOR)}x the limit "
+            "are not executed)",
         )
     steps = np.diff(arr[:, 2])
     if np.any(steps <= 0):

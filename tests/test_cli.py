@@ -54,3 +54,35 @@ def test_dataset_command_shows_counts_and_one_case(capsys):
     assert "1400" in capsys.readouterr().out
     assert main(["dataset", "--case", "Wall/i1/t01/p01/s1"]) == 0
     assert "reference STL: F (enter(goal1, 0)" in capsys.readouterr().out
+
+
+def test_stl_check_of_a_unicode_digit_is_a_problem_not_a_traceback():
+    result = run("stl", "check", "['enter(a, \u00b2)']")
+    assert result.returncode == 1 and "Traceback" not in result.stderr
+    assert "must be an index" in result.stdout
+
+
+def test_dataset_ids_into_a_closed_pipe_is_quiet():
+    pipe = subprocess.run(
+        f"{sys.executable} -m agents.cli dataset --ids | head -3",
+        shell=True,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert len(pipe.stdout.splitlines()) == 3
+    assert "Traceback" not in pipe.stderr and "BrokenPipe" not in pipe.stderr
+
+
+def test_example_without_a_key_says_so_in_one_line(monkeypatch):
+    from pathlib import Path
+
+    monkeypatch.delenv("ANTHROPIC_API_KEY", raising=False)
+    example = Path(__file__).resolve().parents[1] / "examples" / "autotamp_agent.py"
+    result = subprocess.run(
+        [sys.executable, str(example)], capture_output=True, text=True, timeout=120
+    )
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert result.stderr.strip().splitlines() == [
+        "autotamp_agent.py: no Anthropic API key: set ANTHROPIC_API_KEY or pass api_key=..."
+    ]

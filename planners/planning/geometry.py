@@ -50,11 +50,33 @@ def point_segment_distance(q: np.ndarray, p0: np.ndarray, p1: np.ndarray) -> np.
     return np.linalg.norm(q - closest, axis=-1)
 
 
+#: Segment-box pairs tested at once: bounds the temporaries of the slab test (~8 MB
+#: each) however many segments and boxes a problem has.
+PAIRS_PER_CHUNK = 1 << 20
+
+
 def segments_hit_boxes(p0: np.ndarray, p1: np.ndarray, boxes: np.ndarray) -> np.ndarray:
-    """Whether each segment meets the interior of each box (slab test), shape ``(S, B)``."""
-    a = np.asarray(p0, dtype=float).reshape(-1, 1, 2)
-    d = np.asarray(p1, dtype=float).reshape(-1, 1, 2) - a
-    b = as_boxes(boxes)[None, :, :]
+    """Whether each segment meets the interior of each box (slab test), shape ``(S, B)``.
+
+    Done in chunks of segments, so memory beyond the boolean result stays
+    bounded (1,000 boxes and millions of segments fit in a few tens of MB).
+    """
+    a = np.asarray(p0, dtype=float).reshape(-1, 2)
+    c = np.asarray(p1, dtype=float).reshape(-1, 2)
+    b = as_boxes(boxes)
+    rows = max(1, PAIRS_PER_CHUNK // max(1, b.shape[0]))
+    if a.shape[0] <= rows:
+        return _hits(a, c, b)
+    out = np.empty((a.shape[0], b.shape[0]), dtype=bool)
+    for start in range(0, a.shape[0], rows):
+        out[start : start + rows] = _hits(a[start : start + rows], c[start : start + rows], b)
+    return out
+
+
+def _hits(p0: np.ndarray, p1: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    a = p0.reshape(-1, 1, 2)
+    d = p1.reshape(-1, 1, 2) - a
+    b = boxes[None, :, :]
     lo_t = np.zeros(a.shape[:1] + b.shape[1:2])
     hi_t = np.ones_like(lo_t)
     ok = np.ones_like(lo_t, dtype=bool)

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import time
 from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Any
@@ -39,8 +40,49 @@ from planners.stl.symbolic import casadi_robustness
 DIRECTIONS = np.array([[math.cos(a), math.sin(a)] for a in np.arange(8) * math.pi / 4], dtype=float)
 
 MAX_WALL_TIME = 5.0
-"""Seconds one IPOPT call may run (options are fixed when a solver is built, so a
-planner ``timeout`` can be overrun by at most about this much)."""
+"""Seconds one IPOPT call may run at most; within a ``solve`` it also stops at the
+planner's deadline (:attr:`TrajectoryNLP.deadline`), whichever comes first."""
+
+class _StepCost:
+    """A model of an uninterruptible step's seconds, scaled to the machine it runs on.
+
+    The models were fitted on the shared 2-core development machine; the
+    prediction is multiplied by the slowest measured / predicted ratio seen
+    in this process, so a slower machine soon predicts slower.
+    """
+
+    def __init__(self) -> None:
+        self.ratios: list[float] = []
+
+    def predict(self, model: float) -> float:
+        return model * max([1.0, *self.ratios])
+
+    def record(self, model: float, seconds: float) -> None:
+        if model > 0.05:  # tiny steps are dominated by fixed costs: they say nothing
+            self.ratios.append(seconds / model)
+            del self.ratios[:-8]
+
+
+_BUILD_COST = _StepCost()
+_RHO_COST = _StepCost()
+
+
+def build_model(nodes: int, rows: int) -> float:
+    """Seconds of an ``nlpsol`` build: 1e-5 s per graph node plus 3.2e-6 s per
+    constraint row to the power 1.5 (the Jacobian's sparsity work)."""
+    return 1e-5 * nodes + 3.2e-6 * rows**1.5
+
+
+def rho_model(formula: Formula, n_samples: int, n_agents: int) -> float:
+    """Seconds to build the symbolic smooth robustness: about 2e-4 s per formula node
+    and sample, more with more agents (each bare predicate spans all of them)."""
+    nodes = sum(1 for _ in formula.walk())
+    return 2e-4 * nodes * n_samples * (1 + n_agents) / 2
+
+
+class BuildTooSlow(Exception):
+    """A solver build predicted to overrun the caller's time; nothing was built."""
+
 
 _CACHE: OrderedDict[tuple, Any] = OrderedDict()
 _CACHE_SIZE = 64
@@ -87,11 +129,13 @@ def robustness_function(
     n_agents: int,
     times: np.ndarray,
     sharpness: float,
+    time_left: float | None = None,
 ) -> tuple[ca.Function | None, float | None, tuple]:
     """Smooth robustness as a CasADi Function of the stacked positions (cached).
 
     Returns (function, None, key), or (None, value, key) when the formula is
-    decided by the grid alone (e.g. an empty window).
+    decided by the grid alone (e.g. an empty window). Raises BuildTooSlow
+    when building it is predicted to take longer than ``time_left`` seconds.
     """
     boxes = tuple(sorted((name, tuple(map(float, regions[name]))) for name in formula.regions()))
     key = ("rho", formula, boxes, n_agents, window_signature(formula, times), float(sharpness))
@@ -99,11 +143,16 @@ def robustness_function(
     if hit is not None:
         return (*hit, key)
     n = len(times)
+    model = rho_model(formula, n, n_agents)
+    if time_left is not None and _RHO_COST.predict(model) > time_left:
+        raise BuildTooSlow(f"building the robustness would take about {model:.3g} s")
+    started = time.perf_counter()
     x = ca.SX.sym("x", n_agents * n * 2)
     pos = [ca.reshape(x[i * n * 2 : (i + 1) * n * 2], n, 2) for i in range(n_agents)]
     rho = casadi_robustness(
         formula, pos, np.asarray(times, float), dict(boxes), sharpness=sharpness
     )
+    _RHO_COST.record(model, time.perf_counter() - started)
     if rho.is_constant():
         value: tuple = (None, float(ca.DM(rho)))
     else:
@@ -122,21 +171,41 @@ def cached_nlp(
     *,
     hessian: str = "limited-memory",
     max_iter: int = 200,
-) -> TrajectoryNLP:
+    time_left: float | None = None,
+) -> TrajectoryNLP | None:
     """A built solver for this shape, from the cache when one exists.
 
     The time grid enters only through the robustness windows (see
-    :func:`window_signature`); step lengths are parameters.
+    :func:`window_signature`); step lengths are parameters. None when a new
+    build is predicted to take longer than ``time_left`` seconds.
     """
-    fn, trivial, rkey = robustness_function(formula, regions, n_agents, times, sharpness)
+    started = time.perf_counter()
+    try:
+        fn, trivial, rkey = robustness_function(
+            formula, regions, n_agents, times, sharpness, time_left
+        )
+    except BuildTooSlow:
+        return None
     key = ("nlp", rkey, n_faces, hessian, int(max_iter))
     hit = _cache_get(key)
     if hit is not None:
         hit.cache_hits += 1
         return hit
-    nlp = TrajectoryNLP(
-        fn, trivial, n_agents, len(times) - 1, n_faces, hessian=hessian, max_iter=max_iter
-    )
+    if time_left is not None:
+        time_left -= time.perf_counter() - started
+    try:
+        nlp = TrajectoryNLP(
+            fn,
+            trivial,
+            n_agents,
+            len(times) - 1,
+            n_faces,
+            hessian=hessian,
+            max_iter=max_iter,
+            time_left=time_left,
+        )
+    except BuildTooSlow:
+        return None
     _cache_put(key, nlp)
     return nlp
 
@@ -158,6 +227,34 @@ class NLPOutcome:
     lam_g: np.ndarray
 
 
+class _DeadlineStop(ca.Callback):
+    """IPOPT's per-iteration callback: asks it to stop once ``deadline`` has passed."""
+
+    def __init__(self, nx: int, ng: int, n_params: int) -> None:
+        ca.Callback.__init__(self)
+        self.sizes = {"x": nx, "lam_x": nx, "g": ng, "lam_g": ng, "lam_p": n_params, "f": 1}
+        self.deadline = math.inf
+        self.construct("deadline_stop", {})
+
+    def get_n_in(self) -> int:
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i: int) -> str:
+        return "stop"
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(self.sizes.get(ca.nlpsol_out(i), 0), 1)
+
+    def eval(self, arg: list) -> list:
+        return [1 if time.perf_counter() > self.deadline else 0]
+
+
 class TrajectoryNLP:
     """One built IPOPT solver for a (robustness function, agents, grid size, obstacles) shape.
 
@@ -177,6 +274,7 @@ class TrajectoryNLP:
         hessian: str = "limited-memory",
         max_iter: int = 200,
         ipopt: dict[str, Any] | None = None,
+        time_left: float | None = None,
     ) -> None:
         self.n_agents = n_agents
         self.N = n_steps
@@ -251,9 +349,16 @@ class TrajectoryNLP:
                 **(ipopt or {}),
             },
         }
-        self.solver = ca.nlpsol(
-            "stl_nlp", "ipopt", {"x": x, "p": p, "f": f, "g": ca.vertcat(*g)}, opts
-        )
+        self._stop = _DeadlineStop(npos + 1, len(self.lbg), int(p.shape[0]))
+        opts["iteration_callback"] = self._stop
+        problem = {"x": x, "p": p, "f": f, "g": ca.vertcat(*g)}
+        nodes = ca.Function("size", [x, p], [problem["g"], f]).n_nodes()
+        model = build_model(nodes, len(self.lbg))
+        if time_left is not None and _BUILD_COST.predict(model) > time_left:
+            raise BuildTooSlow(f"building the solver would take about {model:.3g} s")
+        started = time.perf_counter()
+        self.solver = ca.nlpsol("stl_nlp", "ipopt", problem, opts)
+        _BUILD_COST.record(model, time.perf_counter() - started)
         self.npos = npos
         self.n_params = int(p.shape[0])
 
@@ -312,9 +417,13 @@ class TrajectoryNLP:
         lam_x0: np.ndarray | None = None,
         lam_g0: np.ndarray | None = None,
         rho_offset: float = 0.0,
+        deadline: float = math.inf,
     ) -> NLPOutcome:
         """One IPOPT run; ``rho_offset`` asks for ``rho_smooth - s >= offset``
-        (the smoothing error bound, so that ``s > 0`` proves exact robustness > 0)."""
+        (the smoothing error bound, so that ``s > 0`` proves exact robustness > 0).
+        At ``deadline`` (a ``time.perf_counter()`` value) IPOPT stops at its current
+        iterate."""
+        self._stop.deadline = deadline
         lbg = self.lbg.copy()
         if self.rho_fn is not None:
             lbg[0] = rho_offset

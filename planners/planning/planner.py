@@ -33,6 +33,7 @@ from planners.planning.geometry import interpolate
 from planners.planning.nlp import cached_nlp, choose_directions, choose_faces, grid_from_seed
 from planners.planning.problem import PlanningProblem, inside_box
 from planners.planning.result import PlanResult
+from planners.planning.roadmap import RoadmapTimeout
 from planners.planning.seeding import Candidate, SeedBuilder, beam_search, region_margin
 from planners.planning.spec import read_task
 from planners.planning.verify import (
@@ -107,7 +108,10 @@ class STLPlanner:
         if not isinstance(problem, PlanningProblem):
             raise TypeError(f"expected a PlanningProblem, got {type(problem).__name__}")
         run = _Run(self, problem)
-        return run.execute()
+        try:
+            return run.execute()
+        except RoadmapTimeout as stopped:  # very many obstacles: no roadmap in the time
+            return run.give_up(f"the time ran out building a roadmap ({stopped})")
 
     def refine(self, problem: PlanningProblem, waypoints: list[np.ndarray]) -> PlanResult:
         """Repair (or, if it already verifies, polish) a given plan with the NLP alone.
@@ -160,6 +164,7 @@ class _Run:
         self.margin = self.opt.margin if self.opt.margin is not None else 0.01 * p.scale
         self.reading = read_task(p.formula, p.n_agents)
         margins = [region_margin(np.array(p.regions[t.region])) for t in self.reading.targets]
+        margins = [m for m in margins if m > 0]  # a flat region has no inside to aim for
         cap = self.opt.rho_cap
         if cap is None:
             cap = 0.8 * min(margins) if margins else 0.02 * p.scale
@@ -275,6 +280,7 @@ class _Run:
                 speed=self.opt.speed_fraction * p.vmax,
                 avoid_margin=self.cap,
                 depth=frac,
+                deadline=self.deadline,
             )
             share = (k + 1) / len(self.opt.visit_depths)
             for cand in beam_search(
@@ -330,12 +336,21 @@ class _Run:
             self.fallback.message += " (thin margin: nothing more robust found)"
             self.fallback.solve_time = time.perf_counter() - self.t0
             return self.fallback
-        status = "timeout" if self.left() <= 0 else "failed"
+        return self.give_up()
+
+    def give_up(self, why: str = "") -> PlanResult:
+        """The end without a verified plan: the best plan seen, and why it stopped."""
+        if self.fallback is not None:
+            self.fallback.solve_time = time.perf_counter() - self.t0
+            return self.fallback
+        # an NLP left out because it could not finish in time is a timeout, not a failure
+        out_of_time = bool(why) or self.left() <= 0 or self.stats.get("nlp_skipped", 0) > 0
+        status = "timeout" if out_of_time else "failed"
         if self.best is None:
-            return self.result(status, None, None, "no candidate plan was found")
+            return self.result(status, None, None, why or "no candidate plan was found")
         ver, plans, mech = self.best
         what = "; ".join(ver.violations[:3]) or f"robustness {ver.robustness:.3g}"
-        word = "ran out of time" if status == "timeout" else "found no verified plan"
+        word = why or ("ran out of time" if status == "timeout" else "found no verified plan")
         return self.result(status, plans, ver, f"{word}; best plan: {what}", mech)
 
     def try_seed(self, plans: list[np.ndarray], source: str) -> PlanResult | None:
@@ -417,7 +432,11 @@ class _Run:
                 n_faces,
                 hessian=self.opt.hessian,
                 max_iter=self.opt.max_iter,
+                time_left=self.left(),
             )
+            if nlp is None:  # building it would overrun the deadline
+                self.stats["nlp_skipped"] = self.stats.get("nlp_skipped", 0) + 1
+                return None
             if nlp.trivial is not None and nlp.trivial < 0:
                 return None
             offset = smooth_error_bound(p.formula, N + 1, p.n_agents, sharpness=k)
@@ -441,6 +460,7 @@ class _Run:
                     lam_x0=None if lam is None else lam[0],
                     lam_g0=None if lam is None else lam[1],
                     rho_offset=offset,
+                    deadline=self.deadline,
                 )
             except RuntimeError as exc:  # IPOPT refusing the point: record, move on
                 self.stats["nlp"].append({"source": source, "error": str(exc)[-200:]})

@@ -33,8 +33,12 @@ def _box(what: str, raw: Any, *, allow_flat: bool = True) -> Box:
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{what}: box {list(arr)} has a non-finite value (NaN or inf)")
     x0, x1, y0, y1 = (float(v) for v in arr)
-    if x0 > x1 or y0 > y1 or (not allow_flat and (x0 == x1 or y0 == y1)):
-        raise ValueError(f"{what}: box {list(arr)} has x_min > x_max or y_min > y_max")
+    if x0 > x1 or y0 > y1:
+        raise ValueError(f"{what}: box {[x0, x1, y0, y1]} has x_min > x_max or y_min > y_max")
+    if not allow_flat and (x0 == x1 or y0 == y1):
+        raise ValueError(
+            f"{what}: box {[x0, x1, y0, y1]} has zero width or height: robots need room to move"
+        )
     return x0, x1, y0, y1
 
 
@@ -140,6 +144,11 @@ class PlanningProblem:
             ys = [p[:, 1] for p in pts] + [np.array([b[2], b[3]]) for b in (*boxes.values(), *obs)]
             allx, ally = np.concatenate(xs), np.concatenate(ys)
             ws = (float(allx.min()), float(allx.max()), float(ally.min()), float(ally.max()))
+            if ws[0] == ws[1] or ws[2] == ws[3]:
+                raise ValueError(
+                    f"workspace: everything given lies on one line or point {list(ws)}, so the "
+                    "default workspace (their bounding box) has no room; pass workspace=[...]"
+                )
         else:
             ws = _box("workspace", workspace, allow_flat=False)
         for i, p in enumerate(starts_arr):

@@ -12,6 +12,7 @@ further boxes; each distinct set of blocking boxes gets its own cached graph.
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 
@@ -40,10 +41,26 @@ def _relax_for(point: np.ndarray, boxes: np.ndarray, keep: float) -> np.ndarray:
     return out
 
 
-class Roadmap:
-    """Visibility graph for one set of blocking boxes inside a workspace."""
+class RoadmapTimeout(Exception):
+    """The roadmap could not be built before the planner's deadline (very many boxes)."""
 
-    def __init__(self, boxes: np.ndarray, workspace: np.ndarray, scale: float) -> None:
+
+class Roadmap:
+    """Visibility graph for one set of blocking boxes inside a workspace.
+
+    Building it costs O(n^2 B) for the visibility of n = 4 B corners among B
+    boxes, then O(n^3) for all-pairs shortest paths: milliseconds for tens of
+    boxes, seconds for a few hundred. It checks ``deadline`` (a
+    ``time.perf_counter()`` value) as it goes and raises RoadmapTimeout past it.
+    """
+
+    def __init__(
+        self,
+        boxes: np.ndarray,
+        workspace: np.ndarray,
+        scale: float,
+        deadline: float = math.inf,
+    ) -> None:
         self.boxes = as_boxes(boxes)
         self.workspace = np.asarray(workspace, dtype=float)
         self.eps = 1e-4 * scale
@@ -71,7 +88,13 @@ class Roadmap:
         self.next = -np.ones((n, n), dtype=np.intp)
         if n:
             ii, jj = np.triu_indices(n, 1)
-            free = self._visible(pts[ii], pts[jj], self.boxes)
+            free = np.empty(ii.shape[0], dtype=bool)
+            step = max(1, (1 << 20) // max(1, self.boxes.shape[0]))
+            for start in range(0, ii.shape[0], step):
+                if time.perf_counter() > deadline:
+                    raise RoadmapTimeout(f"visibility among {self.boxes.shape[0]} boxes")
+                part = slice(start, start + step)
+                free[part] = self._visible(pts[ii[part]], pts[jj[part]], self.boxes)
             d = np.linalg.norm(pts[ii] - pts[jj], axis=1)
             self.dist[ii[free], jj[free]] = d[free]
             self.dist[jj[free], ii[free]] = d[free]
@@ -79,6 +102,8 @@ class Roadmap:
             idx = np.arange(n)
             self.next[:] = np.where(np.isfinite(self.dist), idx[None, :], -1)
             for k in range(n):  # Floyd-Warshall with next hops
+                if k % 16 == 0 and time.perf_counter() > deadline:
+                    raise RoadmapTimeout(f"shortest paths among {n} corners")
                 via = self.dist[:, k : k + 1] + self.dist[k : k + 1, :]
                 better = via < self.dist
                 if np.any(better):

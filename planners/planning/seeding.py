@@ -76,8 +76,10 @@ class SeedBuilder:
         speed: float,
         avoid_margin: float,
         depth: float = 0.4,
+        deadline: float = math.inf,
     ) -> None:
         self.problem = problem
+        self.deadline = deadline  # for the roadmaps: RoadmapTimeout past it
         self.reading = reading
         self.targets: list[Target] = reading.targets
         self.clearance = clearance
@@ -122,7 +124,7 @@ class SeedBuilder:
                 for name in sorted(blocked)
             ]
             boxes = np.vstack([self.hard, *extra]) if extra else self.hard
-            rm = Roadmap(boxes, self.workspace, self.problem.scale)
+            rm = Roadmap(boxes, self.workspace, self.problem.scale, self.deadline)
             self._roadmaps[blocked] = rm
         return rm
 
