@@ -43,6 +43,7 @@ MAX_WALL_TIME = 5.0
 """Seconds one IPOPT call may run at most; within a ``solve`` it also stops at the
 planner's deadline (:attr:`TrajectoryNLP.deadline`), whichever comes first."""
 
+
 class _StepCost:
     """A model of an uninterruptible step's seconds, scaled to the machine it runs on.
 

@@ -16,7 +16,12 @@ import time
 
 import numpy as np
 
-from planners.planning.geometry import as_boxes, face_margin, segments_hit_boxes
+from planners.planning.geometry import (
+    PAIRS_PER_CHUNK,
+    as_boxes,
+    face_margin,
+    segments_hit_boxes,
+)
 
 
 def shrink_box(box: np.ndarray, by: float) -> np.ndarray:
@@ -63,6 +68,7 @@ class Roadmap:
     ) -> None:
         self.boxes = as_boxes(boxes)
         self.workspace = np.asarray(workspace, dtype=float)
+        self.deadline = deadline
         self.eps = 1e-4 * scale
         ws = self.workspace
         nodes = []
@@ -88,13 +94,7 @@ class Roadmap:
         self.next = -np.ones((n, n), dtype=np.intp)
         if n:
             ii, jj = np.triu_indices(n, 1)
-            free = np.empty(ii.shape[0], dtype=bool)
-            step = max(1, (1 << 20) // max(1, self.boxes.shape[0]))
-            for start in range(0, ii.shape[0], step):
-                if time.perf_counter() > deadline:
-                    raise RoadmapTimeout(f"visibility among {self.boxes.shape[0]} boxes")
-                part = slice(start, start + step)
-                free[part] = self._visible(pts[ii[part]], pts[jj[part]], self.boxes)
+            free = self._visible(pts[ii], pts[jj], self.boxes)
             d = np.linalg.norm(pts[ii] - pts[jj], axis=1)
             self.dist[ii[free], jj[free]] = d[free]
             self.dist[jj[free], ii[free]] = d[free]
@@ -110,11 +110,18 @@ class Roadmap:
                     self.dist = np.where(better, via, self.dist)
                     self.next = np.where(better, self.next[:, k : k + 1], self.next)
 
-    @staticmethod
-    def _visible(a: np.ndarray, b: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    def _visible(self, a: np.ndarray, b: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+        """Which segments a-b cross no box: in chunks, checking the deadline between them."""
         if boxes.shape[0] == 0 or a.shape[0] == 0:
             return np.ones(a.shape[0], dtype=bool)
-        return ~np.any(segments_hit_boxes(a, b, boxes), axis=1)
+        free = np.empty(a.shape[0], dtype=bool)
+        step = max(1, PAIRS_PER_CHUNK // boxes.shape[0])
+        for start in range(0, a.shape[0], step):
+            if time.perf_counter() > self.deadline:
+                raise RoadmapTimeout(f"visibility among {boxes.shape[0]} boxes")
+            part = slice(start, start + step)
+            free[part] = ~np.any(segments_hit_boxes(a[part], b[part], boxes), axis=1)
+        return free
 
     def free(self, points: np.ndarray) -> np.ndarray:
         """Points not strictly inside any blocking box and inside the workspace."""
