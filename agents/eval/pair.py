@@ -46,7 +46,9 @@ def run_pair(job: dict[str, Any]) -> dict[str, Any]:
     load_plugins(list(job.get("plugins") or []))
     llm = None
     if job.get("llm"):
-        llm = make_client(job["llm"], cache_dir=job.get("cache"))
+        llm = make_client(
+            job["llm"], cache_dir=job.get("cache"), max_retries=job.get("llm_retries")
+        )
     agent = make_agent(
         job["method"],
         llm=llm,

@@ -40,8 +40,55 @@ from planners.stl.symbolic import casadi_robustness
 DIRECTIONS = np.array([[math.cos(a), math.sin(a)] for a in np.arange(8) * math.pi / 4], dtype=float)
 
 MAX_WALL_TIME = 5.0
-"""Seconds one IPOPT call may run (options are fixed when a solver is built, so a
-planner ``timeout`` can be overrun by at most about this much)."""
+"""Seconds one IPOPT call may run at most; within a ``solve`` it also stops at the
+planner's deadline (:attr:`TrajectoryNLP.deadline`), whichever comes first."""
+
+
+class _StepCost:
+    """A model of an uninterruptible step's seconds, scaled to the machine it runs on.
+
+    The models were fitted on the shared 2-core development machine; the
+    prediction is multiplied by the slowest measured / predicted ratio seen
+    in this process, so a slower machine soon predicts slower.
+    """
+
+    def __init__(self) -> None:
+        self.ratios: list[float] = []
+
+    def predict(self, model: float) -> float:
+        return model * max([1.0, *self.ratios])
+
+    def record(self, model: float, seconds: float) -> None:
+        if model > 0.05:  # tiny steps are dominated by fixed costs: they say nothing
+            self.ratios.append(seconds / model)
+            del self.ratios[:-8]
+
+
+_BUILD_COST = _StepCost()
+_RHO_COST = _StepCost()
+
+
+def build_model(nodes: int, rows: int) -> float:
+    """Seconds of an ``nlpsol`` build: 1e-5 s per graph node plus 3.2e-6 s per
+    constraint row to the power 1.5 (the Jacobian's sparsity work)."""
+    return 1e-5 * nodes + 3.2e-6 * rows**1.5
+
+
+def rho_model(formula: Formula, n_samples: int, n_agents: int) -> float:
+    """Seconds to build the symbolic smooth robustness: about 2e-4 s per formula node
+    and sample, more with more agents (each bare predicate spans all of them)."""
+    nodes = sum(1 for _ in formula.walk())
+    return 2e-4 * nodes * n_samples * (1 + n_agents) / 2
+
+
+def predicted_rho_build(formula: Formula, n_samples: int, n_agents: int) -> float:
+    """Predicted seconds to build the smooth robustness on this machine (cached or not)."""
+    return _RHO_COST.predict(rho_model(formula, n_samples, n_agents))
+
+
+class BuildTooSlow(Exception):
+    """A solver build predicted to overrun the caller's time; nothing was built."""
+
 
 _CACHE: OrderedDict[tuple, Any] = OrderedDict()
 _CACHE_SIZE = 64
@@ -82,64 +129,42 @@ def window_signature(formula: Formula, times: np.ndarray) -> bytes:
     return b"".join(parts)
 
 
-def _rho_key(
-    formula: Formula, regions: dict, n_agents: int, times: np.ndarray, sharpness: float
-) -> tuple:
-    boxes = tuple(sorted((name, tuple(map(float, regions[name]))) for name in formula.regions()))
-    return ("rho", formula, boxes, n_agents, window_signature(formula, times), float(sharpness))
-
-
 def robustness_function(
     formula: Formula,
     regions: dict[str, tuple[float, float, float, float]],
     n_agents: int,
     times: np.ndarray,
     sharpness: float,
+    time_left: float | None = None,
 ) -> tuple[ca.Function | None, float | None, tuple]:
     """Smooth robustness as a CasADi Function of the stacked positions (cached).
 
     Returns (function, None, key), or (None, value, key) when the formula is
-    decided by the grid alone (e.g. an empty window).
+    decided by the grid alone (e.g. an empty window). Raises BuildTooSlow
+    when building it is predicted to take longer than ``time_left`` seconds.
     """
-    key = _rho_key(formula, regions, n_agents, times, sharpness)
-    boxes = key[2]
+    boxes = tuple(sorted((name, tuple(map(float, regions[name]))) for name in formula.regions()))
+    key = ("rho", formula, boxes, n_agents, window_signature(formula, times), float(sharpness))
     hit = _cache_get(key)
     if hit is not None:
         return (*hit, key)
     n = len(times)
+    model = rho_model(formula, n, n_agents)
+    if time_left is not None and _RHO_COST.predict(model) > time_left:
+        raise BuildTooSlow(f"building the robustness would take about {model:.3g} s")
+    started = time.perf_counter()
     x = ca.SX.sym("x", n_agents * n * 2)
     pos = [ca.reshape(x[i * n * 2 : (i + 1) * n * 2], n, 2) for i in range(n_agents)]
     rho = casadi_robustness(
         formula, pos, np.asarray(times, float), dict(boxes), sharpness=sharpness
     )
+    _RHO_COST.record(model, time.perf_counter() - started)
     if rho.is_constant():
         value: tuple = (None, float(ca.DM(rho)))
     else:
         value = (ca.Function("rho", [x], [rho]), None)
     _cache_put(key, value)
     return (*value, key)
-
-
-PROBE_POINTS = 9
-"""Grid points of the probe build that calibrates the build-cost estimate of a formula."""
-
-_BUILDS: dict[tuple, list[tuple[int, float]]] = {}  # (formula, agents) -> (points, seconds)
-
-
-def _record_build(formula: Formula, n_agents: int, points: int, seconds: float) -> None:
-    runs = _BUILDS.setdefault((formula, n_agents), [])
-    runs.append((points, seconds))
-    del runs[:-8]
-
-
-def build_estimate(formula: Formula, n_agents: int, points: int) -> float | None:
-    """Predicted seconds to build the solver for ``points`` grid points, from the builds
-    of this formula measured so far (quadratic in the grid size, the worst growth seen:
-    bounded windows and untils add terms per pair of samples); None before any build."""
-    runs = _BUILDS.get((formula, n_agents))
-    if not runs:
-        return None
-    return max(sec * max(points / n, 1.0) ** 2 for n, sec in runs)
 
 
 def cached_nlp(
@@ -152,49 +177,41 @@ def cached_nlp(
     *,
     hessian: str = "limited-memory",
     max_iter: int = 200,
-    budget: float = math.inf,
+    time_left: float | None = None,
 ) -> TrajectoryNLP | None:
-    """A built solver for this shape, from the cache when one exists; None when building
-    it would take longer than ``budget`` seconds by :func:`build_estimate` (a build
-    cannot be interrupted). Without a measured build of the formula, a small probe
-    build (:data:`PROBE_POINTS`) calibrates the estimate first.
+    """A built solver for this shape, from the cache when one exists.
 
     The time grid enters only through the robustness windows (see
-    :func:`window_signature`); step lengths are parameters.
+    :func:`window_signature`); step lengths are parameters. None when a new
+    build is predicted to take longer than ``time_left`` seconds.
     """
-    rkey = _rho_key(formula, regions, n_agents, times, sharpness)
+    started = time.perf_counter()
+    try:
+        fn, trivial, rkey = robustness_function(
+            formula, regions, n_agents, times, sharpness, time_left
+        )
+    except BuildTooSlow:
+        return None
     key = ("nlp", rkey, n_faces, hessian, int(max_iter))
     hit = _cache_get(key)
     if hit is not None:
         hit.cache_hits += 1
         return hit
-    if math.isfinite(budget):
-        if build_estimate(formula, n_agents, len(times)) is None and len(times) > PROBE_POINTS:
-            probe = np.linspace(0.0, float(times[-1]), PROBE_POINTS)
-            if (
-                cached_nlp(
-                    formula,
-                    regions,
-                    n_agents,
-                    probe,
-                    sharpness,
-                    n_faces,
-                    hessian=hessian,
-                    max_iter=max_iter,
-                    budget=budget,
-                )
-                is None
-            ):
-                return None
-        estimate = build_estimate(formula, n_agents, len(times))
-        if estimate is not None and estimate > budget:
-            return None
-    started = time.perf_counter()
-    fn, trivial, _ = robustness_function(formula, regions, n_agents, times, sharpness)
-    nlp = TrajectoryNLP(
-        fn, trivial, n_agents, len(times) - 1, n_faces, hessian=hessian, max_iter=max_iter
-    )
-    _record_build(formula, n_agents, len(times), time.perf_counter() - started)
+    if time_left is not None:
+        time_left -= time.perf_counter() - started
+    try:
+        nlp = TrajectoryNLP(
+            fn,
+            trivial,
+            n_agents,
+            len(times) - 1,
+            n_faces,
+            hessian=hessian,
+            max_iter=max_iter,
+            time_left=time_left,
+        )
+    except BuildTooSlow:
+        return None
     _cache_put(key, nlp)
     return nlp
 
@@ -204,14 +221,26 @@ def clear_cache() -> None:
     _CACHE.clear()
 
 
-class _Deadline(ca.Callback):
-    """IPOPT iteration callback that asks the solver to stop once a deadline has passed."""
+@dataclass
+class NLPOutcome:
+    positions: list[np.ndarray]  # (N+1, 2) per agent
+    slack: float
+    iterations: int
+    status: str
+    success: bool
+    x: np.ndarray
+    lam_x: np.ndarray
+    lam_g: np.ndarray
 
-    def __init__(self, nx: int, ng: int) -> None:
+
+class _DeadlineStop(ca.Callback):
+    """IPOPT's per-iteration callback: asks it to stop once ``deadline`` has passed."""
+
+    def __init__(self, nx: int, ng: int, n_params: int) -> None:
         ca.Callback.__init__(self)
-        self.nx, self.ng = nx, ng
+        self.sizes = {"x": nx, "lam_x": nx, "g": ng, "lam_g": ng, "lam_p": n_params, "f": 1}
         self.deadline = math.inf
-        self.construct("deadline", {})
+        self.construct("deadline_stop", {})
 
     def get_n_in(self) -> int:
         return ca.nlpsol_n_out()
@@ -226,29 +255,10 @@ class _Deadline(ca.Callback):
         return "stop"
 
     def get_sparsity_in(self, i: int) -> ca.Sparsity:
-        name = ca.nlpsol_out(i)
-        if name == "f":
-            return ca.Sparsity.scalar()
-        if name in ("x", "lam_x"):
-            return ca.Sparsity.dense(self.nx)
-        if name in ("g", "lam_g"):
-            return ca.Sparsity.dense(self.ng)
-        return ca.Sparsity(0, 0)
+        return ca.Sparsity.dense(self.sizes.get(ca.nlpsol_out(i), 0), 1)
 
     def eval(self, arg: list) -> list:
         return [1 if time.perf_counter() > self.deadline else 0]
-
-
-@dataclass
-class NLPOutcome:
-    positions: list[np.ndarray]  # (N+1, 2) per agent
-    slack: float
-    iterations: int
-    status: str
-    success: bool
-    x: np.ndarray
-    lam_x: np.ndarray
-    lam_g: np.ndarray
 
 
 class TrajectoryNLP:
@@ -270,6 +280,7 @@ class TrajectoryNLP:
         hessian: str = "limited-memory",
         max_iter: int = 200,
         ipopt: dict[str, Any] | None = None,
+        time_left: float | None = None,
     ) -> None:
         self.n_agents = n_agents
         self.N = n_steps
@@ -344,11 +355,16 @@ class TrajectoryNLP:
                 **(ipopt or {}),
             },
         }
-        self.stop = _Deadline(int(x.shape[0]), int(sum(len(b) for b in lbg)))
-        opts["iteration_callback"] = self.stop
-        self.solver = ca.nlpsol(
-            "stl_nlp", "ipopt", {"x": x, "p": p, "f": f, "g": ca.vertcat(*g)}, opts
-        )
+        self._stop = _DeadlineStop(npos + 1, len(self.lbg), int(p.shape[0]))
+        opts["iteration_callback"] = self._stop
+        problem = {"x": x, "p": p, "f": f, "g": ca.vertcat(*g)}
+        nodes = ca.Function("size", [x, p], [problem["g"], f]).n_nodes()
+        model = build_model(nodes, len(self.lbg))
+        if time_left is not None and _BUILD_COST.predict(model) > time_left:
+            raise BuildTooSlow(f"building the solver would take about {model:.3g} s")
+        started = time.perf_counter()
+        self.solver = ca.nlpsol("stl_nlp", "ipopt", problem, opts)
+        _BUILD_COST.record(model, time.perf_counter() - started)
         self.npos = npos
         self.n_params = int(p.shape[0])
 
@@ -411,8 +427,9 @@ class TrajectoryNLP:
     ) -> NLPOutcome:
         """One IPOPT run; ``rho_offset`` asks for ``rho_smooth - s >= offset``
         (the smoothing error bound, so that ``s > 0`` proves exact robustness > 0).
-        IPOPT stops at the first iteration after ``deadline`` (``time.perf_counter``)."""
-        self.stop.deadline = deadline
+        At ``deadline`` (a ``time.perf_counter()`` value) IPOPT stops at its current
+        iterate."""
+        self._stop.deadline = deadline
         lbg = self.lbg.copy()
         if self.rho_fn is not None:
             lbg[0] = rho_offset

@@ -31,14 +31,15 @@ import numpy as np
 
 from planners.planning.geometry import interpolate
 from planners.planning.nlp import (
-    build_estimate,
     cached_nlp,
     choose_directions,
     choose_faces,
     grid_from_seed,
+    predicted_rho_build,
 )
 from planners.planning.problem import PlanningProblem, inside_box
 from planners.planning.result import PlanResult
+from planners.planning.roadmap import RoadmapTimeout
 from planners.planning.seeding import Candidate, SeedBuilder, beam_search, region_margin
 from planners.planning.spec import read_task
 from planners.planning.verify import (
@@ -113,7 +114,10 @@ class STLPlanner:
         if not isinstance(problem, PlanningProblem):
             raise TypeError(f"expected a PlanningProblem, got {type(problem).__name__}")
         run = _Run(self, problem)
-        return run.execute()
+        try:
+            return run.execute()
+        except RoadmapTimeout as stopped:  # very many obstacles: no roadmap in the time
+            return run.give_up(f"the time ran out building a roadmap ({stopped})")
 
     def refine(self, problem: PlanningProblem, waypoints: list[np.ndarray]) -> PlanResult:
         """Repair (or, if it already verifies, polish) a given plan with the NLP alone.
@@ -166,6 +170,7 @@ class _Run:
         self.margin = self.opt.margin if self.opt.margin is not None else 0.01 * p.scale
         self.reading = read_task(p.formula, p.n_agents)
         margins = [region_margin(np.array(p.regions[t.region])) for t in self.reading.targets]
+        margins = [m for m in margins if m > 0]  # a flat region has no inside to aim for
         cap = self.opt.rho_cap
         if cap is None:
             cap = 0.8 * min(margins) if margins else 0.02 * p.scale
@@ -282,6 +287,7 @@ class _Run:
                 speed=self.opt.speed_fraction * p.vmax,
                 avoid_margin=self.cap,
                 depth=frac,
+                deadline=self.deadline,
             )
             share = (k + 1) / len(self.opt.visit_depths)
             for cand in beam_search(
@@ -337,12 +343,21 @@ class _Run:
             self.fallback.message += " (thin margin: nothing more robust found)"
             self.fallback.solve_time = time.perf_counter() - self.t0
             return self.fallback
-        status = "timeout" if self.left() <= 0 else "failed"
+        return self.give_up()
+
+    def give_up(self, why: str = "") -> PlanResult:
+        """The end without a verified plan: the best plan seen, and why it stopped."""
+        if self.fallback is not None:
+            self.fallback.solve_time = time.perf_counter() - self.t0
+            return self.fallback
+        # an NLP left out because it could not finish in time is a timeout, not a failure
+        out_of_time = bool(why) or self.left() <= 0 or self.stats.get("nlp_skipped", 0) > 0
+        status = "timeout" if out_of_time else "failed"
         if self.best is None:
-            return self.result(status, None, None, "no candidate plan was found")
+            return self.result(status, None, None, why or "no candidate plan was found")
         ver, plans, mech = self.best
         what = "; ".join(ver.violations[:3]) or f"robustness {ver.robustness:.3g}"
-        word = "ran out of time" if status == "timeout" else "found no verified plan"
+        word = why or ("ran out of time" if status == "timeout" else "found no verified plan")
         return self.result(status, plans, ver, f"{word}; best plan: {what}", mech)
 
     def try_seed(self, plans: list[np.ndarray], source: str) -> PlanResult | None:
@@ -379,11 +394,11 @@ class _Run:
         times = grid_from_seed(
             seed, obstacles, clearance, step / p.vmax, self.opt.min_points, self.opt.max_points
         )
-        # a build cannot be interrupted: a grid whose build would not fit in the time
-        # left is made coarser (the estimate comes from this formula's earlier builds)
-        estimate = build_estimate(p.formula, p.n_agents, len(times))
-        if estimate is not None and estimate > 0.8 * self.left():
-            shrink = math.sqrt(max(0.8 * self.left(), 0.0) / estimate)
+        # a build cannot be interrupted: a grid whose robustness build is predicted not
+        # to fit in half the time left is made coarser (the prediction is linear in it)
+        estimate = predicted_rho_build(p.formula, len(times), p.n_agents)
+        if estimate > 0.5 * self.left():
+            shrink = max(0.5 * self.left(), 0.0) / estimate
             points = max(self.opt.min_points, int((len(times) - 1) * shrink))
             times = grid_from_seed(
                 seed, obstacles, clearance, step / p.vmax, self.opt.min_points, points
@@ -433,9 +448,9 @@ class _Run:
                 n_faces,
                 hessian=self.opt.hessian,
                 max_iter=self.opt.max_iter,
-                budget=0.9 * self.left(),
+                time_left=self.left(),
             )
-            if nlp is None:  # its build would not end in time
+            if nlp is None:  # building it would overrun the deadline
                 self.stats["nlp_skipped"] = self.stats.get("nlp_skipped", 0) + 1
                 return None
             if nlp.trivial is not None and nlp.trivial < 0:

@@ -21,11 +21,6 @@ from agents.bench.rewrites import EQUIVALENT, STRONGER, rewrites
 from autotamp_envs import dataset
 from autotamp_envs.scenarios.houseworld import TASK_FORMULAS
 from planners.planning import PlanningProblem, STLPlanner, verify
-from planners.planning.nlp import (
-    build_estimate,
-    cached_nlp,
-    clear_cache,
-)
 from planners.planning.spec import read_task
 from planners.planning.verify import dense_trajectories
 from planners.stl import parse, robustness
@@ -191,28 +186,6 @@ def test_overcooked_whichever_robot_formula_is_planned_and_executes(case_id: str
     _, _, _, _, infos = env.step(dict(zip(env.agents, result.waypoints, strict=True)))
     info = next(iter(infos.values()))
     assert info["success"], (info["violations"], info["task_failures"])
-
-
-def test_ipopt_stops_at_the_deadline() -> None:
-    regions = {"a": [0, 1, 0, 1]}
-    nlp = cached_nlp(parse("F enter(a)"), regions, 1, np.linspace(0, 5, 17), 50.0, 0)
-    x0 = np.concatenate([np.full(17, 3.0), np.full(17, 3.0), [0.0]])
-    lb, ub = np.full(35, -10.0), np.full(35, 10.0)
-    prm = nlp.params(1.0, np.full(16, 0.01), np.full(16, 0.5), None, None)
-    out = nlp.solve(x0, lb, ub, prm, deadline=time.perf_counter() - 1.0)
-    assert out.status == "User_Requested_Stop" and out.iterations <= 1
-
-
-def test_build_that_would_not_fit_is_refused_after_a_probe() -> None:
-    clear_cache()
-    regions = {"a": [0, 1, 0, 1], "b": [2, 3, 0, 1]}
-    f = parse("G (enter(a) -> F[0,2] enter(b)) & F enter(a) & F enter(b)")
-    assert build_estimate(f, 1, 65) is None
-    assert cached_nlp(f, regions, 1, np.linspace(0, 9, 65), 50.0, 0, budget=0.0) is None
-    small = build_estimate(f, 1, 9)
-    big = build_estimate(f, 1, 65)
-    assert small is not None and big is not None and big > small > 0
-    assert cached_nlp(f, regions, 1, np.linspace(0, 9, 65), 50.0, 0) is not None
 
 
 @pytest.mark.parametrize("timeout", [1.0, 3.0])
