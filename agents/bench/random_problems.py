@@ -26,11 +26,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agents.bench.rewrites import rebuild, transform
 from planners.planning import PlanningProblem, verify
 from planners.planning.roadmap import Roadmap
 from planners.planning.seeding import append_path
 from planners.planning.spacetime import pair_conflicts
+from planners.planning.spec import conjuncts, rebuild, transform
 from planners.planning.verify import dense_trajectories
 from planners.stl import robustness
 from planners.stl.formula import (
@@ -92,8 +92,6 @@ class _World:
 
 def nesting_depth(formula: Formula) -> int:
     """Operators on the longest path from a top-level conjunct to an atom (``!`` counts)."""
-    from planners.planning.spec import conjuncts
-
     return max(c.depth() - 1 for c in conjuncts(formula))
 
 

@@ -12,9 +12,7 @@ forbids b before the first a); it is reported as its own kind.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
-from planners.planning.spec import conjuncts
+from planners.planning.spec import conjuncts, transform
 from planners.stl.formula import (
     And,
     EachAgent,
@@ -29,28 +27,6 @@ from planners.stl.formula import (
     Or,
     Until,
 )
-
-
-def rebuild(node: Formula, kids: list[Formula]) -> Formula:
-    """``node`` with its children replaced by ``kids`` (same operator and interval)."""
-    if isinstance(node, Until):
-        return Until(kids[0], kids[1], node.interval)
-    if isinstance(node, (Finally, Globally)):
-        return type(node)(kids[0], node.interval)
-    if isinstance(node, (Not, EachAgent)):
-        return type(node)(kids[0])
-    if kids:
-        return type(node)(kids[0], kids[1])  # type: ignore[call-arg]
-    return node
-
-
-def transform(formula: Formula, fn: Callable[[Formula], Formula | None]) -> Formula:
-    """Bottom-up rewrite: ``fn`` sees each node with its children already rewritten and
-    returns a replacement or None (keep)."""
-    kids = [transform(c, fn) for c in formula.children()]
-    node = rebuild(formula, kids) if kids else formula
-    out = fn(node)
-    return node if out is None else out
 
 
 def join(parts: list[Formula]) -> Formula:

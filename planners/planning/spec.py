@@ -14,7 +14,7 @@ wrong guess costs search time, never a wrong answer.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 
 from planners.stl.formula import (
@@ -298,21 +298,33 @@ def _disjuncts(node: Formula) -> list[Formula]:
     return out
 
 
+def rebuild(node: Formula, kids: list[Formula]) -> Formula:
+    """``node`` with its children replaced by ``kids`` (same operator and interval)."""
+    if isinstance(node, Until):
+        return Until(kids[0], kids[1], node.interval)
+    if isinstance(node, (Finally, Globally)):
+        return type(node)(kids[0], node.interval)
+    if isinstance(node, (Not, EachAgent)):
+        return type(node)(kids[0])
+    if kids:
+        return type(node)(kids[0], kids[1])  # type: ignore[call-arg]
+    return node
+
+
+def transform(formula: Formula, fn: Callable[[Formula], Formula | None]) -> Formula:
+    """Bottom-up rewrite: ``fn`` sees each node with its children already rewritten and
+    returns a replacement or None (keep)."""
+    kids = [transform(c, fn) for c in formula.children()]
+    node = rebuild(formula, kids) if kids else formula
+    out = fn(node)
+    return node if out is None else out
+
+
 def _without_agents(formula: Formula) -> Formula:
     """``formula`` with every atom's agent index dropped."""
-    if isinstance(formula, (Enter, NotEnter)):
-        return type(formula)(formula.region)
-    kids = formula.children()
-    if not kids:
-        return formula
-    new = [_without_agents(c) for c in kids]
-    if isinstance(formula, Until):
-        return Until(new[0], new[1], formula.interval)
-    if isinstance(formula, (Finally, Globally)):
-        return type(formula)(new[0], formula.interval)
-    if isinstance(formula, (Not, EachAgent)):
-        return type(formula)(new[0])
-    return type(formula)(new[0], new[1])
+    return transform(
+        formula, lambda n: type(n)(n.region) if isinstance(n, (Enter, NotEnter)) else None
+    )
 
 
 def _agent_symmetric(node: Or) -> Formula | None:
@@ -333,19 +345,11 @@ def _agent_symmetric(node: Or) -> Formula | None:
 
 
 def _each_later(formula: Formula, now: set) -> Formula:
-    if isinstance(formula, Enter):
-        return formula if formula in now else EachAgent(formula)
-    kids = formula.children()
-    if not kids:
-        return formula
-    new = [_each_later(c, now) for c in kids]
-    if isinstance(formula, Until):
-        return Until(new[0], new[1], formula.interval)
-    if isinstance(formula, (Finally, Globally)):
-        return type(formula)(new[0], formula.interval)
-    if isinstance(formula, (Not, EachAgent)):
-        return type(formula)(new[0])
-    return type(formula)(new[0], new[1])
+    """``formula`` with its atoms outside ``now`` put under ``each_agent``."""
+    return transform(
+        formula,
+        lambda n: EachAgent(n) if isinstance(n, Enter) and n not in now else None,
+    )
 
 
 def _armed_by(arm: frozenset | None, atoms: list) -> frozenset:
