@@ -41,7 +41,7 @@ from planners.planning.problem import PlanningProblem, inside_box
 from planners.planning.result import PlanResult
 from planners.planning.roadmap import RoadmapTimeout
 from planners.planning.seeding import Candidate, SeedBuilder, beam_search, region_margin
-from planners.planning.spec import read_task
+from planners.planning.spec import normal_form, read_task
 from planners.planning.verify import (
     Verification,
     compact,
@@ -168,7 +168,11 @@ class _Run:
         self.stats: dict[str, Any] = {"seeds": [], "nlp": []}
         p = problem
         self.margin = self.opt.margin if self.opt.margin is not None else 0.01 * p.scale
-        self.reading = read_task(p.formula, p.n_agents)
+        # the search and the NLP work on an equivalent normal form (same exact robustness
+        # on every plan within the horizon); plans are verified against p.formula
+        self.formula = normal_form(p.formula, p.horizon)
+        self.searched = p if self.formula == p.formula else p.replace(formula=self.formula)
+        self.reading = read_task(self.formula, p.n_agents)
         margins = [region_margin(np.array(p.regions[t.region])) for t in self.reading.targets]
         margins = [m for m in margins if m > 0]  # a flat region has no inside to aim for
         cap = self.opt.rho_cap
@@ -281,7 +285,7 @@ class _Run:
         evaluations = 0
         for k, frac in enumerate(self.opt.visit_depths):
             builder = SeedBuilder(
-                p,
+                self.searched,
                 self.reading,
                 clearance=p.radius + self.margin,
                 speed=self.opt.speed_fraction * p.vmax,
@@ -396,7 +400,7 @@ class _Run:
         )
         # a build cannot be interrupted: a grid whose robustness build is predicted not
         # to fit in half the time left is made coarser (the prediction is linear in it)
-        estimate = predicted_rho_build(p.formula, len(times), p.n_agents)
+        estimate = predicted_rho_build(self.formula, len(times), p.n_agents)
         if estimate > 0.5 * self.left():
             shrink = max(0.5 * self.left(), 0.0) / estimate
             points = max(self.opt.min_points, int((len(times) - 1) * shrink))
@@ -440,7 +444,7 @@ class _Run:
             started = time.perf_counter()
             k = mult / self.cap
             nlp = cached_nlp(
-                p.formula,
+                self.formula,
                 dict(p.regions),
                 p.n_agents,
                 times,
@@ -455,7 +459,7 @@ class _Run:
                 return None
             if nlp.trivial is not None and nlp.trivial < 0:
                 return None
-            offset = smooth_error_bound(p.formula, N + 1, p.n_agents, sharpness=k)
+            offset = smooth_error_bound(self.formula, N + 1, p.n_agents, sharpness=k)
             faces = choose_faces(positions, obstacles, clearance, n_faces) if n_faces else None
             dirs = (
                 choose_directions(positions, 2 * p.radius + self.margin) if p.n_agents > 1 else None

@@ -286,6 +286,53 @@ def _recurrence(temporal: tuple) -> tuple[float, float, int] | None:
     return first, period, repeats
 
 
+def normal_form(formula: Formula, horizon: float) -> Formula:
+    """The formula with negations pushed down to the atoms (``!G !a`` as ``F a``,
+    ``!(a | b)`` as ``!a & !b``, ``!(a -> b)`` as ``a & !b``) and a top-level
+    ``F[0,T]`` with T at least the horizon as ``F``.
+
+    Both keep the exact robustness of every plan within the horizon (min and max
+    swap under negation; a window reaching past the plan is clipped at its end), so
+    the search may read and score this form while plans are still verified against
+    the formula as given; it reads visits and windows the way the references write
+    them.
+    """
+
+    def push(node: Formula, negated: bool) -> Formula:
+        if isinstance(node, Not):
+            return push(node.arg, not negated)
+        if isinstance(node, (Enter, NotEnter)):
+            return Not(node) if negated else node
+        if isinstance(node, (And, Or)):
+            kind = type(node) if not negated else (Or if isinstance(node, And) else And)
+            return kind(push(node.left, negated), push(node.right, negated))
+        if isinstance(node, Implies):
+            if negated:
+                return And(push(node.left, False), push(node.right, True))
+            return Implies(push(node.left, False), push(node.right, False))
+        if isinstance(node, (Finally, Globally)):
+            dual = Globally if isinstance(node, Finally) else Finally
+            return (dual if negated else type(node))(push(node.arg, negated), node.interval)
+        kids = [push(c, False) for c in node.children()]
+        out = rebuild(node, kids) if kids else node
+        return Not(out) if negated else out
+
+    def top(part: Formula) -> Formula:
+        if (
+            isinstance(part, Finally)
+            and part.interval.start == 0.0
+            and part.interval.end >= horizon
+        ):
+            return Finally(part.arg)
+        return part
+
+    parts = [top(push(c, False)) for c in conjuncts(formula)]
+    out = parts[0]
+    for part in parts[1:]:
+        out = And(out, part)
+    return out
+
+
 def _disjuncts(node: Formula) -> list[Formula]:
     out: list[Formula] = []
     stack = [node]

@@ -21,7 +21,7 @@ from agents.bench.rewrites import EQUIVALENT, STRONGER, rewrites
 from autotamp_envs import dataset
 from autotamp_envs.scenarios.houseworld import TASK_FORMULAS
 from planners.planning import PlanningProblem, STLPlanner, verify
-from planners.planning.spec import read_task
+from planners.planning.spec import normal_form, read_task
 from planners.planning.verify import dense_trajectories
 from planners.stl import parse, robustness
 
@@ -115,7 +115,10 @@ def test_equivalent_rewrites_agree_with_the_reference_on_plans(number: int) -> N
     for plan in _plans(rng, regions):
         ref = robustness(formula, plan, regions) > 0
         for kind, other in variants.items():
-            got = robustness(other, plan, regions) > 0
+            value = robustness(other, plan, regions)
+            got = value > 0
+            # the planner's normal form keeps the exact robustness (plans within 200 s)
+            assert robustness(normal_form(other, 200.0), plan, regions) == pytest.approx(value)
             if kind in STRONGER:
                 assert ref or not got, kind  # stronger: implies the reference
             else:
