@@ -43,7 +43,10 @@ def run_episode(
     """Runs ``agent`` on one case of ``env`` (an environment, or a scenario name).
 
     Returns the outcome as plain data: success, robustness, violations,
-    attempts, the executed trajectories, and the agent's trace summary.
+    attempts, the executed trajectories, the agent's trace summary, and
+    ``steps``: per environment step (one per attempt in waypoint control) the
+    plan each robot was given, what it executed and what went wrong, so a
+    report can show every attempt and tell plan from execution.
     """
     if isinstance(env, str):
         env = make_env(env, agent)
@@ -53,10 +56,12 @@ def run_episode(
     agent.reset(context_from_env(env, with_reference=agent.needs_reference))
     info: dict[str, Any] = {}
     infos_all: dict[str, Any] = {}
+    steps: list[dict[str, Any]] = []
     while env.agents:
         plan = agent.act(obs)
         obs, _, _, _, infos_all = env.step(plan)
         info = next(iter(infos_all.values()))
+        steps.append(_step_record(infos_all))
     violations = {a: i["violations"] for a, i in infos_all.items() if i["violations"]}
     return {
         "success": bool(info.get("success", False)),
@@ -66,5 +71,24 @@ def run_episode(
         "attempts": int(info.get("attempt", 0)),
         "trajectories": {a: np.asarray(i["trajectory"]).tolist() for a, i in infos_all.items()},
         "total_time_s": time.perf_counter() - start,
+        "steps": steps,
         **agent.trace.summary(),
+    }
+
+
+def _step_record(infos: dict[str, Any]) -> dict[str, Any]:
+    """One step's plans, executed trajectories and verdict, as plain lists."""
+
+    def plain(value: Any) -> Any:
+        return None if value is None else np.asarray(value).tolist()
+
+    first = next(iter(infos.values()))
+    return {
+        "attempt": int(first.get("attempt", 0)),
+        "success": bool(first.get("success", False)),
+        "robustness": float(first.get("robustness", float("-inf"))),
+        "plans": {a: plain(i.get("plan")) for a, i in infos.items()},
+        "trajectories": {a: plain(i.get("trajectory")) for a, i in infos.items()},
+        "violations": {a: list(i.get("violations", [])) for a, i in infos.items()},
+        "task_failures": list(first.get("task_failures", [])),
     }

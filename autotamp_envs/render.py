@@ -119,6 +119,19 @@ def _pentagon(center: tuple[int, int], r: float) -> list[tuple[float, float]]:
     ]
 
 
+def goal_marks(scenario: Scenario, task: Task) -> list[tuple[float, float] | None]:
+    """Where each robot's goal is drawn: its goal point, else a point in its goal region."""
+    inst = scenario.instances[task.instance]
+    marks: list[tuple[float, float] | None] = []
+    for i in range(len(task.starts)):
+        goal = None if task.goals is None else task.goals[i]
+        if goal is None and task.goal_regions is not None and task.goal_regions[i] is not None:
+            b = inst.region(task.goal_regions[i]).box
+            goal = ((b[0] + b[1]) / 2, (b[2] + b[3]) / 2 - 0.25 * (b[3] - b[2]))
+        marks.append(None if goal is None else (float(goal[0]), float(goal[1])))
+    return marks
+
+
 def draw_frame(
     scenario: Scenario,
     task: Task,
@@ -150,12 +163,10 @@ def draw_frame(
         at = (rect.centerx, rect.top + 11) if rect.height > 44 else rect.center
         c.label(r.name, at)
     radius_px = max(2, round(scenario.radius * c.s))
+    goals = goal_marks(scenario, task)
     for i, start in enumerate(task.starts):
         color = AGENT_COLORS[i % len(AGENT_COLORS)]
-        goal = None if task.goals is None else task.goals[i]
-        if goal is None and task.goal_regions is not None and task.goal_regions[i] is not None:
-            b = inst.region(task.goal_regions[i]).box
-            goal = ((b[0] + b[1]) / 2, (b[2] + b[3]) / 2 - 0.25 * (b[3] - b[2]))
+        goal = goals[i]
         if goal is not None:
             pg.draw.polygon(surf, color, _pentagon(c.px(*goal), 8))
             pg.draw.polygon(surf, (0, 0, 0), _pentagon(c.px(*goal), 8), 1)

@@ -200,10 +200,9 @@ def write_report(out: Path, *, pictures: bool = True) -> str:
     rows = list(ResultStore(out / "results.jsonl").rows())
     report = Report(rows)
     paths = report.write(out)
-    if pictures:
-        from agents.eval.pictures import write_html
+    from agents.eval.site import write_site
 
-        paths["html"] = write_html(out, rows)
+    paths["html"] = write_site(out, rows, pictures=pictures)
     listing = ", ".join(str(p) for p in paths.values())
     return f"{report.markdown()}\nWritten: {listing}"
 

@@ -32,8 +32,9 @@ ROW_FIELDS = (
 )
 
 
-def _slug(text: str) -> str:
-    return re.sub(r"[^A-Za-z0-9._-]+", "_", text)
+def pair_folder(method: str, model: str | None) -> str:
+    """The folder name of a (method, model)'s files under a scenario: episodes, pages, pictures."""
+    return re.sub(r"[^A-Za-z0-9._-]+", "_", f"{method}-{model or 'none'}")
 
 
 def run_pair(job: dict[str, Any]) -> dict[str, Any]:
@@ -63,7 +64,7 @@ def run_pair(job: dict[str, Any]) -> dict[str, Any]:
             Path(out)
             / "episodes"
             / job["scenario"]
-            / _slug(f"{job['method']}-{job.get('model') or 'none'}")
+            / pair_folder(job["method"], job.get("model"))
             / f"{int(job['case']):04d}.json"
         )
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -71,6 +72,7 @@ def run_pair(job: dict[str, Any]) -> dict[str, Any]:
             "job": {k: v for k, v in job.items() if k not in ("out", "cache")},
             "row": row,
             "trajectories": outcome["trajectories"],
+            "steps": outcome["steps"],
             "trace": agent.trace,
         }
         tmp = path.with_suffix(".tmp")
