@@ -192,9 +192,7 @@ def episode_svg(
     return "\n".join(parts)
 
 
-def _as_list(
-    paths: Mapping[str, Any] | Sequence[Any] | None, n: int
-) -> list[Path2D | None]:
+def _as_list(paths: Mapping[str, Any] | Sequence[Any] | None, n: int) -> list[Path2D | None]:
     if paths is None:
         return [None] * n
     values = list(paths.values()) if isinstance(paths, Mapping) else list(paths)

@@ -220,7 +220,8 @@ def _command_lines(out: Path) -> list[str]:
         return []
     runs = recorded.get("runs", [recorded]) if isinstance(recorded, dict) else []
     return [
-        "autotamp " + " ".join(str(a) for a in run.get("argv", []))
+        "autotamp "
+        + " ".join(str(a) for a in run.get("argv", []))
         + (f"  ({run['started']})" if run.get("started") else "")
         for run in runs
         if isinstance(run, dict)
@@ -263,9 +264,11 @@ def _reasons_html(pairs: list[Pair]) -> str:
     for pair in pairs:
         if pair.state == "success":
             continue
-        kinds = {"infrastructure error"} if pair.state == "error" else {
-            reason_kind(w) for w in pair.why
-        }
+        kinds = (
+            {"infrastructure error"}
+            if pair.state == "error"
+            else {reason_kind(w) for w in pair.why}
+        )
         counts.setdefault(pair.key, Counter()).update(kinds)
     if not counts:
         return "<p>No failures.</p>"
@@ -277,9 +280,7 @@ def _reasons_html(pairs: list[Pair]) -> str:
 
 
 def _grid(scenario: str, pairs: list[Pair], columns: list[tuple[str, str]]) -> str:
-    cells: dict[tuple[int, tuple[str, str]], Pair] = {
-        (int(p.row["case"]), p.key): p for p in pairs
-    }
+    cells: dict[tuple[int, tuple[str, str]], Pair] = {(int(p.row["case"]), p.key): p for p in pairs}
     cases = sorted({int(p.row["case"]) for p in pairs})
     ids = {int(p.row["case"]): p.row.get("case_id") or str(p.row["case"]) for p in pairs}
     out = ["<table class='grid'><thead><tr><th>case</th>"]
@@ -338,9 +339,7 @@ def write_site(
         body.append("<pre>" + esc("\n".join(commands)) + "</pre>")
     body += ["<h2 id='tables'>Tables</h2>", *_tables_html([p.row for p in pairs])]
     body += ["<h2 id='reasons'>Why pairs failed</h2>", _reasons_html(pairs)]
-    body.append(
-        "<p>Pairs by the kinds of their failure reasons (a pair can have several).</p>"
-    )
+    body.append("<p>Pairs by the kinds of their failure reasons (a pair can have several).</p>")
     method_options = "".join(
         f"<option value='{esc(m)}'>{esc(_label(m, '-'))}</option>"
         for m in dict.fromkeys(method for _, method in columns)

@@ -127,9 +127,7 @@ def legend(n_robots: int) -> str:
     items = []
     for i in range(max(1, n_robots)):
         c = robot_color(i)
-        items.append(
-            mark(f"<rect x='2' y='3' width='30' height='10' fill='{c}'/>", f"robot {i}")
-        )
+        items.append(mark(f"<rect x='2' y='3' width='30' height='10' fill='{c}'/>", f"robot {i}"))
     grey = "#555"
     items += [
         mark(
