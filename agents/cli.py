@@ -41,6 +41,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="autotamp",
         description="AutoTAMP benchmark: environments, STL planner and LLM planning methods.",
     )
+    parser.add_argument("--version", action="version", version=_version())
     commands = parser.add_subparsers(dest="command", metavar="COMMAND")
 
     stl = commands.add_parser("stl", help="the STL language")
@@ -72,9 +73,22 @@ def build_parser() -> argparse.ArgumentParser:
     add_eval_arguments(evaluate)
     evaluate.set_defaults(run=_eval)
 
-    report = commands.add_parser("report", help="the tables and pictures of a results directory")
-    report.add_argument("directory", help="the --out directory of an eval run")
-    report.add_argument("--no-pictures", action="store_true")
+    report = commands.add_parser(
+        "report",
+        help="the tables and the report site of a run, or several runs compared",
+        description="With one directory: writes its tables and DIR/index.html (a page per "
+        "pair). With several: also writes each run's site and, in --out, one page comparing "
+        "them (success rates side by side, head to head, the cases where they disagree).",
+    )
+    report.add_argument("directories", nargs="+", metavar="DIR", help="--out directories of runs")
+    report.add_argument(
+        "--out",
+        default="runs/compare",
+        help="where the comparison of several runs goes (default: %(default)s)",
+    )
+    report.add_argument(
+        "--no-pictures", action="store_true", help="skip drawing the episodes' pictures"
+    )
     report.set_defaults(run=_report)
 
     dataset = commands.add_parser("dataset", help="the benchmark's test cases")
@@ -97,7 +111,16 @@ def _eval(args: argparse.Namespace) -> int:
 def _report(args: argparse.Namespace) -> int:
     from agents.eval.command import run_report
 
-    return run_report(args)
+    return run_report(args.directories, out=args.out, pictures=not args.no_pictures)
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return f"autotamp {version('autotamp')}"
+    except PackageNotFoundError:  # run from a checkout that is not installed
+        return "autotamp (not installed)"
 
 
 def _dataset(args: argparse.Namespace) -> int:

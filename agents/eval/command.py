@@ -207,10 +207,18 @@ def write_report(out: Path, *, pictures: bool = True) -> str:
     return f"{report.markdown()}\nWritten: {listing}"
 
 
-def run_report(args: argparse.Namespace) -> int:
-    out = Path(args.directory)
-    if not (out / "results.jsonl").exists():
-        print(f"autotamp report: no results.jsonl in {out}", file=sys.stderr)
-        return 2
-    print(write_report(out, pictures=not args.no_pictures))
+def run_report(directories: list[str], *, out: str, pictures: bool = True) -> int:
+    """``autotamp report DIR...``: one run's tables and site, or several runs compared."""
+    from agents.eval.compare import compare, write_comparison
+
+    for directory in directories:
+        if not (Path(directory) / "results.jsonl").exists():
+            print(f"autotamp report: no results.jsonl in {directory}", file=sys.stderr)
+            return 2
+    for directory in directories:
+        print(write_report(Path(directory), pictures=pictures))
+    if len(directories) > 1:
+        comparison = compare(directories)
+        path = write_comparison(comparison, out)
+        print(f"{comparison.markdown()}\nWritten: {path}")
     return 0

@@ -58,6 +58,7 @@ class Pair:
     state: str
     why: list[str]
     pictures: list[tuple[str, str]] = field(default_factory=list)
+    robots: int = 1
 
     @property
     def key(self) -> tuple[str, str]:
@@ -72,7 +73,7 @@ class Pair:
         return f"cases/{self.stem}.html"
 
 
-def _one_per_pair(rows: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
+def one_per_pair(rows: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
     """The row that counts for each pair: its result if it has one, else its last error."""
     chosen: dict[tuple, dict[str, Any]] = {}
     for row in rows:
@@ -127,8 +128,11 @@ def _draw(out: Path, pair: Pair, episode: dict[str, Any], case: Any, fresh_after
     for k, step in enumerate(steps, start=1):
         last = k == len(steps)
         rel = f"pictures/{pair.stem}.svg" if last else f"pictures/{pair.stem}-a{k}.svg"
-        verdict_text = pair.state if last else "failed, retried"
-        caption = f"attempt {k} of {len(steps)}: {verdict_text}" if len(steps) > 1 else pair.state
+        caption = pair.state
+        if len(steps) > 1:
+            said = "; ".join(reasons(step)) if "violations" in step else ""
+            caption = f"attempt {k} of {len(steps)}: {pair.state if last else 'failed'}"
+            caption += f" ({said})" if said and not step.get("success") else ""
         pair.pictures.append((caption, rel))
         target = out / rel
         if target.exists() and target.stat().st_mtime >= fresh_after:
@@ -160,7 +164,7 @@ def build_pairs(out: Path, rows: list[dict[str, Any]], *, pictures: bool = True)
             state=verdict(row),
             why=reasons(row),
         )
-        for row in _one_per_pair(rows)
+        for row in one_per_pair(rows)
     ]
     pairs.sort(key=lambda p: (p.row["scenario"], p.key, int(p.row["case"])))
     by_column: dict[tuple[str, str, str], list[Pair]] = {}
@@ -169,6 +173,7 @@ def build_pairs(out: Path, rows: list[dict[str, Any]], *, pictures: bool = True)
     for column in by_column.values():
         for k, pair in enumerate(column):
             case = cases.case(pair.row["scenario"], int(pair.row["case"]))
+            pair.robots = len(case.starts) if case is not None else 1
             episode = None
             path = out / pair.row["episode"] if pair.row.get("episode") else None
             if path is not None and path.exists():
@@ -193,7 +198,7 @@ def build_pairs(out: Path, rows: list[dict[str, Any]], *, pictures: bool = True)
                 pictures=[(c, root + p) for c, p in pair.pictures],
                 series=series,
                 nav=nav,  # type: ignore[arg-type]
-                n_robots=len(case.starts) if case is not None else 1,
+                n_robots=pair.robots,
             )
             target = out / pair.page
             target.parent.mkdir(parents=True, exist_ok=True)
@@ -326,7 +331,7 @@ def write_site(
     counts = Counter(p.state for p in pairs)
     columns = Report(r for r in (p.row for p in pairs)).row_keys()
     scenarios = list(dict.fromkeys(p.row["scenario"] for p in pairs))
-    robots = max((len(p.row.get("violations") or {}) for p in pairs), default=1)
+    robots = max((p.robots for p in pairs), default=1)
     commands = _command_lines(out)
     body = [
         f"<h1>Evaluation: {esc(out.resolve().name)}</h1>",
@@ -349,7 +354,7 @@ def write_site(
         "<h2 id='cases'>Every case</h2>",
         "<p>Each cell links to the pair's page: the instruction, both formulas, every LLM "
         "round and the reasons in words. Hover a cell for all its reasons.</p>",
-        legend(max(robots, 4)),
+        legend(robots),
         "<div class='filters'><label><input type='checkbox' id='failures'> failures only"
         "</label>"
         f"<label>method <select id='method'><option value=''>all</option>{method_options}"
