@@ -148,7 +148,7 @@ def write_comparison(comparison: Comparison, out: str | os.PathLike) -> Path:
             if column not in by:
                 rows.append("<td>-</td>")
                 continue
-            state, row = by[column]
+            state = by[column][0]
             css, mark = marks[state]
             folder = pair_folder(column.method, None if column.model == "-" else column.model)
             page_path = comparison.links[column] / "cases" / scenario / folder / f"{case:04d}.html"
