@@ -11,13 +11,17 @@ evaluation, with no key and no cost::
         --llm replay:examples/replay --out runs/replay-demo
 
 The scores it gives are the planner's upper bound for a perfect translator,
-not any real model's.
+not any real model's. Re-recording leaves the file of every answer that did
+not change untouched (a new timing alone is no change), so a prompt edit shows
+up in version control as exactly the answers it changed.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import shutil
+import tempfile
 from pathlib import Path
 
 from agents import make_agent
@@ -43,8 +47,38 @@ def reference_answers(reference_stl: str):
     return answer
 
 
+#: Fields of a recorded completion that differ between two recordings of the same answer.
+VOLATILE = ("latency_s",)
+
+
+def _answer(path: Path) -> dict:
+    entry = json.loads(path.read_text())
+    for field in VOLATILE:
+        entry.get("completion", {}).pop(field, None)
+    return entry
+
+
+def sync(fresh: Path, directory: Path) -> dict[str, int]:
+    """Makes ``directory`` hold ``fresh``'s answers, rewriting only the files that changed."""
+    counts = {"written": 0, "unchanged": 0, "removed": 0}
+    wanted = {p.relative_to(fresh) for p in fresh.rglob("*.json")}
+    for rel in sorted(wanted):
+        old, new = directory / rel, fresh / rel
+        if old.exists() and _answer(old) == _answer(new):
+            counts["unchanged"] += 1
+            continue
+        old.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(new, old)
+        counts["written"] += 1
+    if directory.exists():
+        for path in directory.rglob("*.json"):
+            if path.relative_to(directory) not in wanted:
+                path.unlink()
+                counts["removed"] += 1
+    return counts
+
+
 def record(directory: Path) -> int:
-    shutil.rmtree(directory, ignore_errors=True)
     pairs = 0
     for scenario in dataset.counts():
         for case in dataset.load(scenario)[SLICE]:
@@ -62,6 +96,10 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=HERE / "replay")
     args = parser.parse_args()
-    n = record(args.out)
-    files = sum(1 for _ in args.out.rglob("*.json"))
-    print(f"recorded {n} pairs, {files} answers in {args.out}")
+    with tempfile.TemporaryDirectory() as scratch:
+        n = record(Path(scratch))
+        counts = sync(Path(scratch), args.out)
+    print(
+        f"recorded {n} pairs into {args.out}: {counts['written']} answers written, "
+        f"{counts['unchanged']} unchanged (left untouched), {counts['removed']} removed"
+    )
