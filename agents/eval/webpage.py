@@ -61,7 +61,8 @@ sec.querySelectorAll('tbody tr').forEach(r=>{const bad=[...r.querySelectorAll(
 'td.fail,td.err')].some(c=>!c.classList.contains('hidden'));
 r.classList.toggle('hidden',f.checked&&!bad)})})}
 document.querySelectorAll('.filters input,.filters select').forEach(e=>
-e.addEventListener('change',applyFilters));applyFilters();
+e.addEventListener("change",applyFilters));applyFilters();
+document.body.dataset.ready="1";
 """
 
 

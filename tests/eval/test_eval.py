@@ -234,8 +234,8 @@ def test_report_command_and_pictures(tmp_path):
     out = tmp_path / "run"
     assert main(["eval", "--scenario", "ChipsChallenge", "--cases", "0:1", "--out", str(out)]) == 0
     assert (out / "index.html").exists()
-    pictures = list((out / "pictures").rglob("*.png"))
-    assert pictures and pictures[0].read_bytes()[:4] == b"\x89PNG"
+    pictures = list((out / "pictures").rglob("*.svg"))
+    assert pictures and pictures[0].read_text().startswith("<svg")
     assert main(["report", str(out), "--no-pictures"]) == 0
     assert main(["report", str(tmp_path / "empty")]) == 2
 
