@@ -9,7 +9,8 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
 BENCHMARKS = {
     "planner": ("agents.bench.planner", "the STL planner on each scenario's reference tasks"),
@@ -36,8 +37,25 @@ def _stl_check(args: argparse.Namespace) -> int:
     return 0
 
 
+class _Parser(argparse.ArgumentParser):
+    """A parser whose epilog may be computed only when its help is shown.
+
+    ``eval --help`` lists the registered methods and scenarios; importing the
+    registries for every command would slow down all of them.
+    """
+
+    def __init__(self, *args: Any, epilog_source: Callable[[], str] | None = None, **kw: Any):
+        super().__init__(*args, **kw)
+        self.epilog_source = epilog_source
+
+    def format_help(self) -> str:
+        if self.epilog_source is not None:
+            self.epilog = self.epilog_source()
+        return super().format_help()
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="autotamp",
         description="AutoTAMP benchmark: environments, STL planner and LLM planning methods.",
     )
@@ -62,13 +80,16 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--form", choices=("auto", "infix", "preorder"), default="auto")
     check.set_defaults(run=_stl_check)
 
-    from agents.eval.command import add_eval_arguments
+    from agents.eval.command import add_eval_arguments, choices_text
 
     evaluate = commands.add_parser(
         "eval",
         help="run methods on dataset cases and print the paper's tables",
         description="Runs every (method, case) pair, in parallel, resumably: rerun the same "
-        "command to continue. Without --llm only the oracle (no LLM) can run.",
+        "command to continue. Without --llm only the oracle (no LLM) can run. Writes "
+        "OUT/results.jsonl, OUT/episodes/, the tables and the report site OUT/index.html.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog_source=choices_text,
     )
     add_eval_arguments(evaluate)
     evaluate.set_defaults(run=_eval)
@@ -150,8 +171,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         from agents.dataset_command import main as dataset_main
 
         return int(dataset_main(argv[1:]) or 0)
+    from agents.eval.command import attach_dash_values
+
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(attach_dash_values(argv))
     if not hasattr(args, "run"):
         return _usage(parser)
     return args.run(args)

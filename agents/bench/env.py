@@ -16,7 +16,6 @@ Both run the scenario without rendering, on one core.
 
 from __future__ import annotations
 
-import argparse
 import json
 import statistics
 import time
@@ -76,7 +75,9 @@ def time_velocity_steps(
 
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print the figures (``--json`` for one JSON object)."""
-    parser = argparse.ArgumentParser(prog="autotamp bench env", description=__doc__.splitlines()[0])
+    from agents.bench import bench_parser
+
+    parser = bench_parser("autotamp bench env", __doc__)
     parser.add_argument(
         "--scenario",
         default="Wall",

@@ -21,7 +21,6 @@ planning problems are used instead (``--cases`` of them spread over the list,
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import platform
@@ -199,11 +198,10 @@ def format_table(summary: list[dict[str, Any]]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark, print the table, write the rows (``--json``)."""
+    from agents.bench import bench_parser
     from autotamp_envs import scenario_names
 
-    parser = argparse.ArgumentParser(
-        prog="autotamp bench planner", description=(__doc__ or "").splitlines()[0]
-    )
+    parser = bench_parser("autotamp bench planner", __doc__)
     parser.add_argument(
         "--scenario",
         action="append",

@@ -23,27 +23,77 @@ class UsageError(Exception):
 
 
 def add_eval_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--method", default="oracle", help="method(s), comma-separated")
-    parser.add_argument("--scenario", default="all", help="scenario(s), comma-separated, or 'all'")
     parser.add_argument(
-        "--cases", help="cases of each scenario: a slice (0:20, ::10) or ids (3,8,13)"
+        "--method",
+        default="oracle",
+        help="method(s), comma-separated; listed below (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--scenario",
+        default="all",
+        help="scenario(s), comma-separated, or 'all'; listed below (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--cases",
+        metavar="SELECTION",
+        help="cases of each scenario: a slice (0:20, ::10, -5:), indices (3,8,13) or case "
+        "ids (Wall/i1/t01/p01/s1), mixed freely in a list (default: every case)",
     )
     parser.add_argument(
         "--llm",
-        help="anthropic:MODEL, openai:URL#MODEL, replay:DIR, scripted:FILE, "
+        metavar="SPEC",
+        help="anthropic:MODEL, openai:URL#MODEL, replay:DIR[#MODEL], scripted:FILE, "
         "human (answers typed at the terminal; --workers 1), files:DIR (answers as files)",
     )
     parser.add_argument("--cache", help="record every LLM answer in this directory (replayable)")
-    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
-    parser.add_argument("--backend", choices=("local", "ray"), default="local")
-    parser.add_argument("--ray-address", help="a running Ray cluster (default: start a local one)")
-    parser.add_argument("--out", default="runs/eval", help="results directory (resumable)")
     parser.add_argument(
-        "--case-timeout", type=float, default=5400.0, help="seconds per pair (paper: 90 min)"
+        "--workers",
+        type=int,
+        default=os.cpu_count() or 1,
+        help="pairs run in parallel (default: the machine's cores, %(default)s here)",
     )
-    parser.add_argument("--planner-timeout", type=float, default=30.0)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--no-pictures", action="store_true", help="skip the HTML pictures")
+    parser.add_argument(
+        "--backend",
+        choices=("local", "ray"),
+        default="local",
+        help="local processes or Ray tasks (default: %(default)s)",
+    )
+    parser.add_argument("--ray-address", help="a running Ray cluster (default: start a local one)")
+    parser.add_argument(
+        "--out", default="runs/eval", help="results directory, resumable (default: %(default)s)"
+    )
+    parser.add_argument(
+        "--case-timeout",
+        type=float,
+        default=5400.0,
+        metavar="SEC",
+        help="seconds per pair before it is stopped and failed (default: %(default)g, the "
+        "paper's 90 minutes)",
+    )
+    parser.add_argument(
+        "--planner-timeout",
+        type=float,
+        default=30.0,
+        metavar="SEC",
+        help="seconds per planner call (default: %(default)g)",
+    )
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        help="seed of the methods and of the episodes' resets (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--progress-every",
+        type=float,
+        default=30.0,
+        metavar="SEC",
+        help="when the output is not a terminal (a log), a progress line every SEC seconds "
+        "(default: %(default)g)",
+    )
+    parser.add_argument(
+        "--no-pictures", action="store_true", help="skip drawing the episodes for the report site"
+    )
     parser.add_argument(
         "--plugin",
         action="append",
@@ -58,10 +108,51 @@ def _split(text: str) -> list[str]:
     return [part.strip() for part in text.split(",") if part.strip()]
 
 
+#: Options whose value may start with a dash (``--cases -5:``).
+DASH_VALUES = ("--cases",)
+
+
+def attach_dash_values(argv: list[str]) -> list[str]:
+    """``--cases -5:`` as ``--cases=-5:``: argparse would take ``-5:`` for an option."""
+    out: list[str] = []
+    k = 0
+    while k < len(argv):
+        value = argv[k + 1] if k + 1 < len(argv) else ""
+        if argv[k] in DASH_VALUES and value.startswith("-") and not value.startswith("--"):
+            out.append(f"{argv[k]}={value}")
+            k += 2
+            continue
+        out.append(argv[k])
+        k += 1
+    return out
+
+
+def choices_text() -> str:
+    """The methods and scenarios ``eval`` knows, for its help (read from the registries)."""
+    from agents import METHODS
+    from autotamp_envs import scenario_class, scenario_names
+
+    lines = ["methods:"]
+    for name, cls in METHODS.items():
+        notes = [cls.family]
+        if not cls.needs_llm:
+            notes.append("no LLM")
+        if cls.multi_agent is False:
+            notes.append("single-robot")
+        lines.append(f"  {name:18s}{cls.label or name:32s} {', '.join(notes)}")
+    lines.append("scenarios:")
+    for name in scenario_names():
+        cls = scenario_class(name)
+        robots = f"{cls.n_agents} robot{'s' if cls.n_agents > 1 else ''}"
+        constraint = f", {cls.constraint}" if cls.constraint else ""
+        lines.append(f"  {name:18s}{robots}{constraint}")
+    return "\n".join(lines)
+
+
 def build_jobs(args: argparse.Namespace) -> tuple[list[dict[str, Any]], str | None]:
     """The (method, case) jobs the arguments ask for, or a UsageError naming the problem."""
     from agents import METHODS
-    from agents.eval.slices import select
+    from agents.eval.slices import case_ids, select
     from agents.llm.spec import is_interactive
     from autotamp_envs import scenario_names
 
@@ -87,6 +178,8 @@ def build_jobs(args: argparse.Namespace) -> tuple[list[dict[str, Any]], str | No
         raise UsageError(f"--workers must be at least 1, not {args.workers}")
     if args.case_timeout <= 0:
         raise UsageError("--case-timeout must be positive")
+    if args.progress_every <= 0:
+        raise UsageError(f"--progress-every must be positive, not {args.progress_every:g}")
     model = None
     if args.llm:
         model = _check_llm(args.llm, args.cache)
@@ -101,17 +194,26 @@ def build_jobs(args: argparse.Namespace) -> tuple[list[dict[str, Any]], str | No
     from autotamp_envs import dataset
 
     jobs = []
+    chosen_any = False
+    found_ids: set[str] = set()
+    skipped: dict[str, list[str]] = {}
     for scenario in scenarios:
         cases = dataset.load(scenario)
+        ids = [case.id for case in cases]
         try:
-            chosen = select(list(range(len(cases))), args.cases)
+            chosen = select(list(range(len(cases))), args.cases, ids)
         except ValueError as error:
-            raise UsageError(str(error)) from None
+            raise UsageError(f"--cases: {error}") from None
+        chosen_any = chosen_any or bool(chosen)
+        found_ids.update(ids[i] for i in chosen)
         for method in methods:
             uses_llm = METHODS[method].needs_llm
+            several = any(len(cases[i].starts) > 1 for i in chosen)
+            if METHODS[method].multi_agent is False and several:
+                # Single-robot methods (as in the paper) are not run on multi-robot cases.
+                skipped.setdefault(method, []).append(scenario)
+                continue
             for index in chosen:
-                if METHODS[method].multi_agent is False and len(cases[index].starts) > 1:
-                    continue  # single-agent methods are not run on multi-robot scenarios
                 jobs.append(
                     {
                         "method": method,
@@ -127,6 +229,19 @@ def build_jobs(args: argparse.Namespace) -> tuple[list[dict[str, Any]], str | No
                         "plugins": plugins,
                     }
                 )
+    missing = [i for i in case_ids(args.cases) if i not in found_ids]
+    if missing:
+        raise UsageError(
+            f"--cases: no case {missing[0]!r} in {', '.join(scenarios)} "
+            "(autotamp dataset --ids lists them)"
+        )
+    if not chosen_any:
+        raise UsageError(f"--cases {args.cases!r} selects no case of {', '.join(scenarios)}")
+    for method, where in skipped.items():
+        note = f"{method} is single-robot: it does not run on {', '.join(where)} (several robots)"
+        if not jobs:
+            raise UsageError(note)
+        print(f"autotamp eval: note: {note}", file=sys.stderr)
     return jobs, model
 
 
@@ -168,7 +283,7 @@ def run_eval(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     (out / "command.json").write_text(json.dumps({"argv": sys.argv[1:]}, indent=1))
     store = ResultStore(out / "results.jsonl")
-    progress = Progress(len(jobs))
+    progress = Progress(len(jobs), every=args.progress_every)
     try:
         execute(
             jobs,

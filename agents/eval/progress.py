@@ -17,9 +17,15 @@ def _duration(seconds: float) -> str:
 
 
 class Progress:
-    """Redraws in place on a terminal; elsewhere (logs, CI) prints a line every ``every`` pairs."""
+    """Redraws in place on a terminal; elsewhere (logs, CI) prints a line every ``every`` seconds.
 
-    def __init__(self, total: int, *, done: int = 0, stream: TextIO | None = None, every: int = 10):
+    :meth:`begin` prints an opening line (how many pairs, how many done
+    already) and :meth:`close` a summary line, even when nothing was left to run.
+    """
+
+    def __init__(
+        self, total: int, *, done: int = 0, stream: TextIO | None = None, every: float = 30.0
+    ):
         self.total = total
         self.done = done
         self.skipped = done
@@ -29,14 +35,27 @@ class Progress:
         self.stream = stream or sys.stderr
         self.every = every
         self.start = time.monotonic()
+        self.last_drawn = self.start
         self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
+
+    def begin(self, total: int, done: int) -> None:
+        """The opening line: ``N pairs, K done already, M to run``."""
+        self.total, self.done, self.skipped = total, done, done
+        self.start = self.last_drawn = time.monotonic()
+        left = total - done
+        self.stream.write(
+            f"{total} pair{'s' if total != 1 else ''}, {done} done already, {left} to run\n"
+        )
+        self.stream.flush()
 
     def update(self, success: bool, cost: float | None) -> None:
         self.done += 1
         self.finished += 1
         self.successes += bool(success)
         self.cost += cost or 0.0
-        if self.tty or self.finished % self.every == 0 or self.done == self.total:
+        now = time.monotonic()
+        if self.tty or now - self.last_drawn >= self.every or self.done == self.total:
+            self.last_drawn = now
             self.draw()
 
     def line(self) -> str:
@@ -58,7 +77,19 @@ class Progress:
         self.stream.write(prefix + self.line() + end)
         self.stream.flush()
 
+    def summary(self) -> str:
+        """``ran 12 of 40 pairs in 1m02s: 10 succeeded, 2 failed; 28 were done already``."""
+        if not self.finished:
+            return f"nothing left to run: all {self.total} pairs were done already"
+        failed = self.finished - self.successes
+        before = f"; {self.skipped} were done already" if self.skipped else ""
+        return (
+            f"ran {self.finished} of {self.total} pairs in "
+            f"{_duration(time.monotonic() - self.start)}: {self.successes} succeeded, "
+            f"{failed} failed{before}"
+        )
+
     def close(self) -> None:
-        if self.tty:
-            self.stream.write("\n")
-            self.stream.flush()
+        end = "\n" if self.tty and self.done < self.total else ""
+        self.stream.write(f"{end}{self.summary()}\n")
+        self.stream.flush()

@@ -30,8 +30,7 @@ def execute(
     done = store.done()
     todo = [job for job in jobs if row_key(job) not in done]
     if progress is not None:
-        progress.total = len(jobs)
-        progress.done = progress.skipped = len(jobs) - len(todo)
+        progress.begin(len(jobs), len(jobs) - len(todo))
     written: list[dict[str, Any]] = []
 
     def on_result(job: Job, result: dict[str, Any]) -> None:
