@@ -54,3 +54,34 @@ def test_dataset_command_shows_counts_and_one_case(capsys):
     assert "1400" in capsys.readouterr().out
     assert main(["dataset", "--case", "Wall/i1/t01/p01/s1"]) == 0
     assert "reference STL: F (enter(goal1, 0)" in capsys.readouterr().out
+
+
+def test_eval_help_lists_methods_scenarios_and_defaults():
+    from agents import METHODS
+    from autotamp_envs import scenario_names
+
+    result = run("eval", "--help")
+    assert result.returncode == 0
+    for name in [*METHODS, *scenario_names()]:
+        assert f"\n  {name} " in result.stdout, name
+    assert "saycan" in result.stdout and "single-robot" in result.stdout
+    for default in ("default: runs/eval", "default: 5400", "default: oracle", "replay:DIR[#MODEL]"):
+        assert default in " ".join(result.stdout.split()), default
+    from agents.cli import build_parser
+
+    commands = next(a for a in build_parser()._actions if a.dest == "command")
+    bare = [a.dest for a in commands.choices["eval"]._actions if not a.help]
+    assert not bare, f"options without help: {bare}"
+
+
+def test_version():
+    from importlib.metadata import version
+
+    result = run("--version")
+    assert result.returncode == 0 and result.stdout.strip() == f"autotamp {version('autotamp')}"
+
+
+def test_bench_help_is_plain_text():
+    for bench in ("env", "planner"):
+        result = run("bench", bench, "--help")
+        assert result.returncode == 0 and "``" not in result.stdout, result.stdout

@@ -219,6 +219,11 @@ def test_the_shipped_replay_directory_replays(tmp_path):
         (["--method", "autotamp", "--llm", "anthropic:claude-sonnet-4-5"], "ANTHROPIC_API_KEY"),
         (["--llm", "nope:x"], "unknown LLM kind 'nope'"),
         (["--workers", "0"], "--workers must be at least 1"),
+        (["--cases", ""], "empty case selection"),
+        (["--cases", "400:"], "selects no case of Wall"),
+        (["--cases", "Wall/i9/t01/p01/s1"], "no case 'Wall/i9/t01/p01/s1' in Wall"),
+        (["--method", "saycan", "--llm", "replay:examples/replay"], "saycan is single-robot"),
+        (["--progress-every", "0"], "--progress-every must be positive"),
     ],
 )
 def test_bad_arguments_give_one_line_and_exit_2(args, fragment, tmp_path):
@@ -228,6 +233,21 @@ def test_bad_arguments_give_one_line_and_exit_2(args, fragment, tmp_path):
     assert result.returncode == 2
     message = result.stderr.strip().splitlines()
     assert len(message) == 1 and fragment in message[0], result.stderr
+
+
+def test_negative_slices_and_case_ids_select_cases(tmp_path, capsys):
+    out = tmp_path / "run"
+    last = dataset.load("Wall")[-1]
+    args = ["eval", "--scenario", "Wall", "--out", str(out), "--no-pictures", "--workers", "1"]
+    assert main([*args, "--cases", "-1:"]) == 0
+    assert [r["case_id"] for r in rows(out)] == [last.id]
+    err = capsys.readouterr().err
+    assert "1 pair, 0 done already, 1 to run" in err
+    assert "ran 1 of 1 pairs" in err and "1 succeeded" in err
+    assert main([*args, "--cases", last.id]) == 0  # the same pair by its id: nothing to run
+    err = capsys.readouterr().err
+    assert "nothing left to run: all 1 pairs were done already" in err
+    assert len(rows(out)) == 1
 
 
 def test_report_command_and_pictures(tmp_path):

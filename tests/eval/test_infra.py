@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import signal
@@ -14,9 +15,10 @@ import numpy as np
 import pytest
 
 from agents.eval.pool import run_local
+from agents.eval.progress import Progress
 from agents.eval.report import Report, wilson_interval
 from agents.eval.runner import execute
-from agents.eval.slices import select
+from agents.eval.slices import case_ids, select
 from agents.eval.store import ResultStore
 
 ITEMS = list(range(10))
@@ -50,6 +52,14 @@ def test_select(spec, expected):
 def test_select_errors(spec, fragment):
     with pytest.raises(ValueError, match=fragment):
         select(ITEMS, spec)
+
+
+def test_select_by_case_id():
+    ids = [f"S/i1/t01/p01/s{k}" for k in ITEMS]
+    assert select(ITEMS, "S/i1/t01/p01/s3, 1, Other/i1/t01/p01/s1", ids) == [3, 1]
+    assert case_ids("S/i1/t01/p01/s3, 1") == ["S/i1/t01/p01/s3"] and case_ids("-5:") == []
+    with pytest.raises(ValueError, match="empty case selection"):
+        select(ITEMS, "  ")
 
 
 def test_store_appends_and_repairs_a_torn_line(tmp_path):
@@ -182,3 +192,36 @@ def test_report_matches_the_rows(tmp_path):
     assert any(r.startswith("m,autotamp,HouseWorld1,3,4,0.7500") for r in csv_rows)
     assert "| m | autotamp |" not in text  # labels, not ids
     assert json.dumps(rows)  # rows stay plain JSON
+
+
+def test_progress_opens_and_sums_up_even_with_nothing_to_run():
+    stream = io.StringIO()
+    progress = Progress(0, stream=stream, every=3600)
+    progress.begin(5, 2)
+    progress.update(True, None)
+    progress.update(False, None)
+    assert stream.getvalue() == "5 pairs, 2 done already, 3 to run\n"  # no line yet: < 1 h
+    progress.update(True, 0.5)  # the last pair always draws
+    progress.close()
+    lines = stream.getvalue().splitlines()
+    assert lines[1].startswith("[") and "5/5" in lines[1]
+    assert lines[2].startswith("ran 3 of 5 pairs in ")
+    assert lines[2].endswith("2 succeeded, 1 failed; 2 were done already")
+    idle = io.StringIO()
+    nothing = Progress(0, stream=idle)
+    nothing.begin(4, 4)
+    nothing.close()
+    assert idle.getvalue().splitlines() == [
+        "4 pairs, 4 done already, 0 to run",
+        "nothing left to run: all 4 pairs were done already",
+    ]
+
+
+def test_progress_in_logs_every_so_many_seconds():
+    stream = io.StringIO()
+    progress = Progress(0, stream=stream, every=1.0)
+    progress.begin(3, 0)
+    progress.update(True, None)  # at once: no line
+    time.sleep(1.1)
+    progress.update(True, None)  # a second later: a line
+    assert len(stream.getvalue().splitlines()) == 2
