@@ -15,6 +15,7 @@ from typing import Any
 BENCHMARKS = {
     "planner": ("agents.bench.planner", "the STL planner on each scenario's reference tasks"),
     "env": ("agents.bench.env", "simulation speed of the environments"),
+    "report": ("agents.bench.report", "time to write the report site of a run"),
 }
 
 
