@@ -360,7 +360,8 @@ def write_site(
         f"<label>method <select id='method'><option value=''>all</option>{method_options}"
         "</select></label>"
         f"<label>scenario <select id='scenario'><option value=''>all</option>"
-        f"{scenario_options}</select></label></div>",
+        f"{scenario_options}</select></label> <small>(in the address too: "
+        "index.html?failures=1&amp;method=autotamp&amp;scenario=Wall)</small></div>",
     ]
     for scenario in scenarios:
         mine = [p for p in pairs if p.row["scenario"] == scenario]

@@ -60,6 +60,11 @@ m.value!==''&&c.dataset.method!==m.value));
 sec.querySelectorAll('tbody tr').forEach(r=>{const bad=[...r.querySelectorAll(
 'td.fail,td.err')].some(c=>!c.classList.contains('hidden'));
 r.classList.toggle('hidden',f.checked&&!bad)})})}
+const q=new URLSearchParams(location.search);
+if(document.getElementById('failures')){
+document.getElementById('failures').checked=q.get('failures')==='1';
+document.getElementById('method').value=q.get('method')||'';
+document.getElementById('scenario').value=q.get('scenario')||''}
 document.querySelectorAll('.filters input,.filters select').forEach(e=>
 e.addEventListener("change",applyFilters));applyFilters();
 document.body.dataset.ready="1";

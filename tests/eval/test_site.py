@@ -261,6 +261,11 @@ def test_pages_render_in_headless_chromium(runs, tmp_path):
     shot = tmp_path / "front.png"
     result = chromium(tmp_path, index.as_uri(), f"--screenshot={shot}", "--window-size=1200,1600")
     assert result.returncode == 0 and shot.read_bytes()[:4] == b"\x89PNG"
+    oracle = (runs["oracle"] / "index.html").resolve().as_uri()
+    shown = chromium(tmp_path, oracle, "--dump-dom").stdout
+    hidden = chromium(tmp_path, oracle + "?failures=1", "--dump-dom").stdout
+    assert shown.count('<tr class="hidden">') == 0
+    assert hidden.count('<tr class="hidden">') == 2  # the oracle solved both cases
     page = case_page(runs["e2e"], "end2end").resolve()
     dom = chromium(tmp_path, page.as_uri(), "--dump-dom")
     assert "The pair failed" in dom.stdout and "exceeded time limit" in dom.stdout
