@@ -146,25 +146,29 @@ def test_pictures_draw_plan_and_execution_apart():
         assert region.name in stamps
 
 
-def test_series_plot_of_a_velocity_episode():
+def test_velocity_episodes_get_reward_and_robustness_plots(tmp_path):
     import numpy as np
 
-    import autotamp_envs
+    from agents.eval.velocity import velocity_episode, write_velocity_run
 
-    env = autotamp_envs.parallel_env("Wall", control="velocity", step_dt=0.1)
-    env.reset(seed=0, options={"case": 0})
-    t, rewards, rho = [], [], []
-    rng = np.random.default_rng(0)
-    while env.agents and len(t) < 40:
-        vmax = env.instance.vmax
-        _, reward, _, _, _ = env.step({a: rng.uniform(-vmax, vmax, 2) for a in env.agents})
-        t.append(0.1 * (len(t) + 1))
-        rewards.append(float(reward["agent_0"]))
-        rho.append(float(np.cumsum(rewards)[-1]))
-    svg = series_svg(t, {"reward": rewards, "robustness change since the start": rho})
-    root = ET.fromstring(svg)
-    lines = root.findall(".//{http://www.w3.org/2000/svg}polyline")
-    assert len(lines) == 2 and all(len(p.get("points").split()) == len(t) for p in lines)
+    def east(obs, env):  # every robot drives east at half speed
+        return {a: np.array([0.5 * env.instance.vmax, 0.0]) for a in env.agents}
+
+    episode = velocity_episode("Wall", east, case=0, step_dt=0.1)
+    series = episode["series"]
+    steps = len(series["t"])
+    assert steps > 5 and len(series["reward"]) == len(series["robustness"]) == steps
+    assert series["t"][0] == pytest.approx(0.1) and series["t"][1] == pytest.approx(0.2)
+    out = write_velocity_run(tmp_path / "rl", "east", "Wall", [(0, episode)])
+    rows = list(ResultStore(out / "results.jsonl").rows())
+    write_site(out, rows)
+    page = next((out / "cases" / "Wall").rglob("0000.html")).read_text()
+    assert "Reward and robustness over time" in page
+    plot = page[page.index("<svg", page.index("Reward and robustness")) :]
+    plot = plot[: plot.index("</svg>") + 6]
+    lines = ET.fromstring(plot).findall(".//{http://www.w3.org/2000/svg}polyline")
+    assert len(lines) == 2 and all(len(p.get("points").split()) == steps for p in lines)
+    assert next((out / "pictures").rglob("0000.svg")).exists()
     with pytest.raises(ValueError, match="has 1 values for"):
         series_svg([0.0, 1.0], {"reward": [1.0]})
 
