@@ -5,6 +5,11 @@ cold (every picture drawn: the pictures folder is moved aside first and put
 back after), warm (pictures kept, pages and front page written again) and
 ``--no-pictures``. Prints pairs, seconds and milliseconds per pair, and the
 size of what was written. Pictures drawn before are put back afterwards.
+
+``--pairs N`` times a run of N pairs grown from ``DIR``'s (in a scratch
+copy): its pairs repeated over the other cases of their scenarios, each copy
+a real episode of ``DIR`` drawn on another case's map. It is how a 1,600-pair
+site is timed without running 1,600 pairs first.
 """
 
 from __future__ import annotations
@@ -18,6 +23,40 @@ from pathlib import Path
 
 def _size(path: Path) -> int:
     return sum(p.stat().st_size for p in path.rglob("*") if p.is_file()) if path.exists() else 0
+
+
+def grow(directory: Path, n: int, into: Path) -> int:
+    """Writes into ``into`` a run of up to ``n`` pairs made of ``directory``'s episodes."""
+    from agents.eval.pair import pair_folder
+    from agents.eval.site import one_per_pair
+    from agents.eval.store import ResultStore
+    from autotamp_envs import dataset
+
+    rows = [r for r in one_per_pair(ResultStore(directory / "results.jsonl").rows())]
+    rows = [r for r in rows if r.get("episode") and (directory / r["episode"]).exists()]
+    if not rows:
+        raise ValueError(f"no episodes in {directory} to grow a run from")
+    cases = {s: dataset.load(s) for s in {r["scenario"] for r in rows}}
+    used: dict[tuple, int] = {}
+    store = ResultStore(into / "results.jsonl")
+    made = 0
+    for k in range(20 * n):
+        if made == n:
+            break
+        row = rows[k % len(rows)]
+        column = (row["scenario"], row["method"], row.get("model"))
+        index = used.get(column, 0)
+        if index >= len(cases[row["scenario"]]):
+            continue
+        used[column] = index + 1
+        folder = pair_folder(row["method"], row.get("model"))
+        episode = Path("episodes") / row["scenario"] / folder / f"{index:04d}.json"
+        (into / episode).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(directory / row["episode"], into / episode)
+        case_id = cases[row["scenario"]][index].id
+        store.append({**row, "case": index, "case_id": case_id, "episode": str(episode)})
+        made += 1
+    return made
 
 
 def measure(directory: Path) -> dict[str, float]:
@@ -53,16 +92,27 @@ def main(argv: list[str] | None = None) -> int:
 
     parser = bench_parser("autotamp bench report", __doc__)
     parser.add_argument("directory", type=Path, help="the --out directory of an eval run")
+    parser.add_argument(
+        "--pairs", type=int, help="time a run of this many pairs grown from DIR's episodes"
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args(argv)
     if not (args.directory / "results.jsonl").exists():
         parser.error(f"no results.jsonl in {args.directory}")
-    figures = measure(args.directory)
+    if args.pairs is not None and args.pairs < 1:
+        parser.error(f"--pairs must be at least 1, not {args.pairs}")
+    if args.pairs is None:
+        figures = measure(args.directory)
+    else:
+        with tempfile.TemporaryDirectory() as scratch:
+            made = grow(args.directory, args.pairs, Path(scratch))
+            print(f"a run of {made} pairs grown from the episodes of {args.directory}")
+            figures = measure(Path(scratch))
     if args.json:
         print(json.dumps(figures))
         return 0
     n = max(1, int(figures["pairs"]))
-    print(f"{int(figures['pairs'])} pairs in {args.directory}")
+    print(f"{int(figures['pairs'])} pairs" + ("" if args.pairs else f" in {args.directory}"))
     for name in ("cold", "warm", "no_pictures"):
         seconds = figures[f"{name}_s"]
         print(f"  {name:12s} {seconds:7.2f} s  {1000 * seconds / n:6.2f} ms per pair")

@@ -273,3 +273,12 @@ def test_pages_render_in_headless_chromium(runs, tmp_path):
     page = case_page(runs["e2e"], "end2end").resolve()
     dom = chromium(tmp_path, page.as_uri(), "--dump-dom")
     assert "The pair failed" in dom.stdout and "exceeded time limit" in dom.stdout
+
+
+def test_bench_report_times_a_grown_run(runs, capsys):
+    assert main(["bench", "report", str(runs["oracle"]), "--pairs", "5", "--json"]) == 0
+    out = capsys.readouterr().out
+    assert "a run of 5 pairs grown from the episodes of" in out
+    figures = json.loads(out.splitlines()[-1])
+    assert figures["pairs"] == 5 and figures["cold_s"] > 0 and figures["pictures_mb"] > 0
+    assert list((runs["oracle"] / "pictures").rglob("*.svg"))  # the run's own pictures stay
