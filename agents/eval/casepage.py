@@ -26,6 +26,16 @@ def verdict(row: dict[str, Any]) -> str:
     return "success" if row.get("success") else "failure"
 
 
+def planner_note(trace: list[dict[str, Any]]) -> str | None:
+    """The last planner call's outcome when it found no verified plan, in words."""
+    calls = [e for e in trace if e.get("kind") == "planner"]
+    if not calls or calls[-1].get("status") == "solved":
+        return None
+    last = calls[-1]
+    message = f": {last['message']}" if last.get("message") else ""
+    return f"the planner's last call ended '{last.get('status')}'{message}"
+
+
 def reasons(row: dict[str, Any]) -> list[str]:
     """Why a pair failed, in words: each violation per robot, each unmet task part, errors."""
     lines = []
@@ -43,6 +53,15 @@ def reasons(row: dict[str, Any]) -> list[str]:
             + (f" (robustness {rho:.3g})" if isinstance(rho, float) and math.isfinite(rho) else "")
         )
     return lines
+
+
+def _same_formula(a: str, b: str) -> bool:
+    from planners.stl import parse
+
+    try:
+        return parse(a) == parse(b)
+    except ValueError:
+        return False
 
 
 def _figures(row: dict[str, Any]) -> str:
@@ -164,6 +183,9 @@ def case_page(
         f"The pair {words}</h2>",
     ]
     why = reasons(row)
+    note = planner_note(list((episode or {}).get("trace") or []))
+    if note and state == "failure":
+        why.append(note)
     if state == "error":
         body.append(
             f"<p>An infrastructure error of kind <b>{esc(row.get('error_kind'))}</b>: the pair "
@@ -187,7 +209,12 @@ def case_page(
         final = row.get("final_stl")
         if final:
             ref_html, final_html = token_diff(case.reference_stl, final)
-            same = "the same formula" if ref_html == final_html else "differences highlighted"
+            if ref_html == final_html:
+                same = "the same text"
+            elif _same_formula(case.reference_stl, final):
+                same = "the same formula written differently; differences highlighted"
+            else:
+                same = "differences highlighted"
             body += [
                 f"<p>Reference STL (the checker's) and the method's final STL ({same}):</p>",
                 f"<table><tr><th>reference</th><td class='stl'>{ref_html}</td></tr>",

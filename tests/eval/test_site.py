@@ -282,3 +282,15 @@ def test_bench_report_times_a_grown_run(runs, capsys):
     figures = json.loads(out.splitlines()[-1])
     assert figures["pairs"] == 5 and figures["cold_s"] > 0 and figures["pictures_mb"] > 0
     assert list((runs["oracle"] / "pictures").rglob("*.svg"))  # the run's own pictures stay
+
+
+def test_a_planner_failure_is_told_in_words():
+    from agents.eval.casepage import planner_note
+
+    solved = {"kind": "planner", "status": "solved", "message": ""}
+    late = {"kind": "planner", "status": "timeout", "message": "ran out of time; best plan: ..."}
+    assert planner_note([{"kind": "llm"}, solved]) is None
+    assert planner_note([solved, late]) == (
+        "the planner's last call ended 'timeout': ran out of time; best plan: ..."
+    )
+    assert planner_note([]) is None
