@@ -70,3 +70,34 @@ def test_autotamp_example_with_scripted_answers(tmp_path: Path) -> None:
     proc = run_example("examples/autotamp_agent.py", "--llm", f"scripted:{answers}")
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert "success=True" in proc.stdout and "LLM calls: 2" in proc.stdout
+
+
+def test_record_replay_rewrites_only_changed_answers(tmp_path: Path) -> None:
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "record_replay", ROOT / "examples/record_replay.py"
+    )
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+
+    def entry(text: str, latency: float) -> str:
+        completion = {"text": text, "latency_s": latency, "input_tokens": 1}
+        return json.dumps({"request": {"messages": [text]}, "completion": completion})
+
+    fresh, kept = tmp_path / "fresh" / "m", tmp_path / "kept" / "m"
+    fresh.mkdir(parents=True)
+    kept.mkdir(parents=True)
+    (fresh / "same.json").write_text(entry("a", 0.2))
+    (fresh / "changed.json").write_text(entry("b2", 0.1))
+    (fresh / "new.json").write_text(entry("c", 0.1))
+    (kept / "same.json").write_text(entry("a", 0.9))  # only the latency differs
+    (kept / "changed.json").write_text(entry("b1", 0.1))
+    (kept / "stale.json").write_text(entry("d", 0.1))
+    before = (kept / "same.json").stat().st_mtime_ns
+    counts = module.sync(fresh.parent, kept.parent)
+    assert counts == {"written": 2, "unchanged": 1, "removed": 1}
+    assert (kept / "same.json").stat().st_mtime_ns == before
+    assert json.loads((kept / "same.json").read_text())["completion"]["latency_s"] == 0.9
+    assert json.loads((kept / "changed.json").read_text())["completion"]["text"] == "b2"
+    assert (kept / "new.json").exists() and not (kept / "stale.json").exists()
