@@ -32,7 +32,7 @@ class Column:
 
         label = method_label(self.method)[1]
         model = "" if self.model == "-" else f", {self.model}"
-        return f"{self.run}: {label}{model}"
+        return f"{self.run}: {label}{model}" if self.run else f"{label}{model}"
 
 
 def _labels(directories: Sequence[Path]) -> list[str]:
@@ -96,7 +96,6 @@ class Comparison:
 
 def compare(directories: Sequence[str | os.PathLike]) -> Comparison:
     """Reads every run's results; ``ValueError`` names a directory without results."""
-    from agents.eval.report import Report, tables
     from agents.eval.site import one_per_pair
     from agents.eval.store import ResultStore
 
@@ -104,13 +103,23 @@ def compare(directories: Sequence[str | os.PathLike]) -> Comparison:
     for d in paths:
         if not (d / "results.jsonl").exists():
             raise ValueError(f"no results.jsonl in {d}")
+    runs = [
+        (label, d, one_per_pair(ResultStore(d / "results.jsonl").rows()))
+        for label, d in zip(_labels(paths), paths, strict=True)
+    ]
+    return compare_rows(runs)
+
+
+def compare_rows(runs: Sequence[tuple[str, Path, list[dict[str, Any]]]]) -> Comparison:
+    """The comparison of ``(label, directory, rows)`` runs, one row per pair each."""
+    from agents.eval.report import Report, tables
+
     columns: list[Column] = []
     outcomes: dict[tuple[str, int], dict[Column, tuple[str, dict[str, Any]]]] = {}
     links: dict[Column, Path] = {}
     reports: list[tuple[str, Report]] = []
     scenario_order = [s for group in tables().values() for s in group]
-    for label, d in zip(_labels(paths), paths, strict=True):
-        rows = one_per_pair(ResultStore(d / "results.jsonl").rows())
+    for label, d, rows in runs:
         report = Report(rows)
         reports.append((label, report))
         for model, method in report.row_keys():

@@ -343,6 +343,16 @@ def write_site(
     if commands:
         body.append("<pre>" + esc("\n".join(commands)) + "</pre>")
     body += ["<h2 id='tables'>Tables</h2>", *_tables_html([p.row for p in pairs])]
+    if len(columns) > 1:
+        from agents.eval.compare import compare_rows
+
+        versus = compare_rows([("", out, [p.row for p in pairs])])
+        body += [
+            "<h2 id='versus'>Method against method</h2>",
+            "<p>How many cases the row's method solves and the column's fails, over the "
+            "cases both have a result for.</p>",
+            table(versus.head_to_head()),
+        ]
     body += ["<h2 id='reasons'>Why pairs failed</h2>", _reasons_html(pairs)]
     body.append("<p>Pairs by the kinds of their failure reasons (a pair can have several).</p>")
     method_options = "".join(
