@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -15,6 +16,7 @@ from typing import Any
 BENCHMARKS = {
     "planner": ("agents.bench.planner", "the STL planner on each scenario's reference tasks"),
     "env": ("agents.bench.env", "simulation speed of the environments"),
+    "limits": ("agents.bench.limits", "the planner's time and memory on very large problems"),
     "report": ("agents.bench.report", "time to write the report site of a run"),
 }
 
@@ -167,6 +169,17 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    try:
+        return _main(argv)
+    except BrokenPipeError:
+        # The reader went away (``autotamp dataset --ids | head``): not an error of ours.
+        # Point stdout at /dev/null so the interpreter's final flush does not fail again.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141  # as a shell reports a process ended by SIGPIPE
+
+
+def _main(argv: Sequence[str] | None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ["dataset"]:  # its own options, e.g. --case ID, go straight through
         from agents.dataset_command import main as dataset_main

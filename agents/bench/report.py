@@ -28,11 +28,10 @@ def _size(path: Path) -> int:
 def grow(directory: Path, n: int, into: Path) -> int:
     """Writes into ``into`` a run of up to ``n`` pairs made of ``directory``'s episodes."""
     from agents.eval.pair import pair_folder
-    from agents.eval.site import one_per_pair
-    from agents.eval.store import ResultStore
+    from agents.eval.store import ResultStore, settled
     from autotamp_envs import dataset
 
-    rows = [r for r in one_per_pair(ResultStore(directory / "results.jsonl").rows())]
+    rows = [r for r in settled(ResultStore(directory / "results.jsonl").rows())]
     rows = [r for r in rows if r.get("episode") and (directory / r["episode"]).exists()]
     if not rows:
         raise ValueError(f"no episodes in {directory} to grow a run from")

@@ -21,7 +21,9 @@ PROMPT_EXCERPT = 600
 
 def verdict(row: dict[str, Any]) -> str:
     """``success``, ``failure`` (a result) or ``error`` (the pair could not run)."""
-    if row.get("error_kind"):
+    from agents.eval.errors import is_error
+
+    if is_error(row):
         return "error"
     return "success" if row.get("success") else "failure"
 

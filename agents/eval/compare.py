@@ -96,15 +96,14 @@ class Comparison:
 
 def compare(directories: Sequence[str | os.PathLike]) -> Comparison:
     """Reads every run's results; ``ValueError`` names a directory without results."""
-    from agents.eval.site import one_per_pair
-    from agents.eval.store import ResultStore
+    from agents.eval.store import ResultStore, settled
 
     paths = [Path(d) for d in directories]
     for d in paths:
         if not (d / "results.jsonl").exists():
             raise ValueError(f"no results.jsonl in {d}")
     runs = [
-        (label, d, one_per_pair(ResultStore(d / "results.jsonl").rows()))
+        (label, d, settled(ResultStore(d / "results.jsonl").rows()))
         for label, d in zip(_labels(paths), paths, strict=True)
     ]
     return compare_rows(runs)

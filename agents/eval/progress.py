@@ -1,4 +1,4 @@
-"""A one-line progress bar: done/total, success so far, ETA and cost so far."""
+"""A one-line progress bar: done/total, success so far, errors, ETA and cost so far."""
 
 from __future__ import annotations
 
@@ -32,6 +32,7 @@ class Progress:
         self.successes = 0
         self.finished = 0
         self.cost = 0.0
+        self.errors = 0
         self.stream = stream or sys.stderr
         self.every = every
         self.start = time.monotonic()
@@ -48,10 +49,14 @@ class Progress:
         )
         self.stream.flush()
 
-    def update(self, success: bool, cost: float | None) -> None:
+    def update(self, success: bool, cost: float | None, *, error: bool = False) -> None:
+        """One more pair finished; an ``error`` pair does not count in the success rate."""
         self.done += 1
-        self.finished += 1
-        self.successes += bool(success)
+        if error:
+            self.errors += 1
+        else:
+            self.finished += 1
+            self.successes += bool(success)
         self.cost += cost or 0.0
         now = time.monotonic()
         if self.tty or now - self.last_drawn >= self.every or self.done == self.total:
@@ -65,9 +70,11 @@ class Progress:
         rate = 100.0 * self.successes / self.finished if self.finished else 0.0
         elapsed = time.monotonic() - self.start
         remaining = self.total - self.done
-        eta = elapsed / self.finished * remaining if self.finished else 0.0
+        ran = self.finished + self.errors
+        eta = elapsed / ran * remaining if ran else 0.0
+        errors = f"  errors {self.errors}" if self.errors else ""
         return (
-            f"[{bar}] {self.done}/{self.total}  success {rate:.1f}%  "
+            f"[{bar}] {self.done}/{self.total}  success {rate:.1f}%{errors}  "
             f"ETA {_duration(eta)}  cost ${self.cost:.2f}"
         )
 
@@ -78,15 +85,17 @@ class Progress:
         self.stream.flush()
 
     def summary(self) -> str:
-        """``ran 12 of 40 pairs in 1m02s: 10 succeeded, 2 failed; 28 were done already``."""
-        if not self.finished:
+        """``ran 12 of 40 pairs in 1m02s: 10 succeeded, 1 failed, 1 could not run; 28 ...``."""
+        ran = self.finished + self.errors
+        if not ran:
             return f"nothing left to run: all {self.total} pairs were done already"
         failed = self.finished - self.successes
+        errors = f", {self.errors} could not run" if self.errors else ""
         before = f"; {self.skipped} were done already" if self.skipped else ""
         return (
-            f"ran {self.finished} of {self.total} pairs in "
+            f"ran {ran} of {self.total} pairs in "
             f"{_duration(time.monotonic() - self.start)}: {self.successes} succeeded, "
-            f"{failed} failed{before}"
+            f"{failed} failed{errors}{before}"
         )
 
     def close(self) -> None:

@@ -15,13 +15,13 @@ import json
 import os
 import time
 from collections import Counter
-from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from agents.eval.casepage import case_page, reasons, verdict
 from agents.eval.pair import pair_folder
+from agents.eval.store import settled
 from agents.eval.webpage import esc, legend, page, table
 
 #: Points of an executed path drawn at most (paths are sampled at the simulation's rate).
@@ -71,17 +71,6 @@ class Pair:
     @property
     def page(self) -> str:
         return f"cases/{self.stem}.html"
-
-
-def one_per_pair(rows: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
-    """The row that counts for each pair: its result if it has one, else its last error."""
-    chosen: dict[tuple, dict[str, Any]] = {}
-    for row in rows:
-        key = (row.get("method"), row.get("scenario"), row.get("case"), row.get("model"))
-        kept = chosen.get(key)
-        if kept is None or verdict(kept) == "error":
-            chosen[key] = row
-    return list(chosen.values())
 
 
 def _label(method: str, model: str) -> str:
@@ -164,7 +153,7 @@ def build_pairs(out: Path, rows: list[dict[str, Any]], *, pictures: bool = True)
             state=verdict(row),
             why=reasons(row),
         )
-        for row in one_per_pair(rows)
+        for row in settled(rows)
     ]
     pairs.sort(key=lambda p: (p.row["scenario"], p.key, int(p.row["case"])))
     by_column: dict[tuple[str, str, str], list[Pair]] = {}
@@ -253,7 +242,7 @@ def _tables_html(rows: list[dict[str, Any]]) -> list[str]:
             table(report.table(present)),
             f"<p>Success rate (successes/cases) [95% Wilson interval]. {esc(notes)}.</p>",
         ]
-    errors = sum(getattr(c, "errors", 0) for c in report.cells.values())
+    errors = sum(c.errors for c in report.cells.values())
     if errors:
         parts.append(
             f"<p class='err'>{errors} pair{'s' if errors > 1 else ''} could not run "

@@ -12,10 +12,16 @@ further boxes; each distinct set of blocking boxes gets its own cached graph.
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 
-from planners.planning.geometry import as_boxes, face_margin, segments_hit_boxes
+from planners.planning.geometry import (
+    PAIRS_PER_CHUNK,
+    as_boxes,
+    face_margin,
+    segments_hit_boxes,
+)
 
 
 def _relax_for(point: np.ndarray, boxes: np.ndarray, keep: float) -> np.ndarray:
@@ -31,12 +37,29 @@ def _relax_for(point: np.ndarray, boxes: np.ndarray, keep: float) -> np.ndarray:
     return out
 
 
-class Roadmap:
-    """Visibility graph for one set of blocking boxes inside a workspace."""
+class RoadmapTimeout(Exception):
+    """The roadmap could not be built before the planner's deadline (very many boxes)."""
 
-    def __init__(self, boxes: np.ndarray, workspace: np.ndarray, scale: float) -> None:
+
+class Roadmap:
+    """Visibility graph for one set of blocking boxes inside a workspace.
+
+    Building it costs O(n^2 B) for the visibility of n = 4 B corners among B
+    boxes, then O(n^3) for all-pairs shortest paths: milliseconds for tens of
+    boxes, seconds for a few hundred. It checks ``deadline`` (a
+    ``time.perf_counter()`` value) as it goes and raises RoadmapTimeout past it.
+    """
+
+    def __init__(
+        self,
+        boxes: np.ndarray,
+        workspace: np.ndarray,
+        scale: float,
+        deadline: float = math.inf,
+    ) -> None:
         self.boxes = as_boxes(boxes)
         self.workspace = np.asarray(workspace, dtype=float)
+        self.deadline = deadline
         self.eps = 1e-4 * scale
         ws = self.workspace
         nodes = []
@@ -70,17 +93,26 @@ class Roadmap:
             idx = np.arange(n)
             self.next[:] = np.where(np.isfinite(self.dist), idx[None, :], -1)
             for k in range(n):  # Floyd-Warshall with next hops
+                if k % 16 == 0 and time.perf_counter() > deadline:
+                    raise RoadmapTimeout(f"shortest paths among {n} corners")
                 via = self.dist[:, k : k + 1] + self.dist[k : k + 1, :]
                 better = via < self.dist
                 if np.any(better):
                     self.dist = np.where(better, via, self.dist)
                     self.next = np.where(better, self.next[:, k : k + 1], self.next)
 
-    @staticmethod
-    def _visible(a: np.ndarray, b: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    def _visible(self, a: np.ndarray, b: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+        """Which segments a-b cross no box: in chunks, checking the deadline between them."""
         if boxes.shape[0] == 0 or a.shape[0] == 0:
             return np.ones(a.shape[0], dtype=bool)
-        return ~np.any(segments_hit_boxes(a, b, boxes), axis=1)
+        free = np.empty(a.shape[0], dtype=bool)
+        step = max(1, PAIRS_PER_CHUNK // boxes.shape[0])
+        for start in range(0, a.shape[0], step):
+            if time.perf_counter() > self.deadline:
+                raise RoadmapTimeout(f"visibility among {boxes.shape[0]} boxes")
+            part = slice(start, start + step)
+            free[part] = ~np.any(segments_hit_boxes(a[part], b[part], boxes), axis=1)
+        return free
 
     def free(self, points: np.ndarray) -> np.ndarray:
         """Points not strictly inside any blocking box and inside the workspace."""

@@ -244,7 +244,8 @@ def test_negative_slices_and_case_ids_select_cases(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "1 pair, 0 done already, 1 to run" in err
     assert "ran 1 of 1 pairs" in err and "1 succeeded" in err
-    assert main([*args, "--cases", last.id]) == 0  # the same pair by its id: nothing to run
+    # The same pair by its id (another --cases text: --force): nothing to run.
+    assert main([*args, "--cases", last.id, "--force"]) == 0
     err = capsys.readouterr().err
     assert "nothing left to run: all 1 pairs were done already" in err
     assert len(rows(out)) == 1

@@ -294,3 +294,27 @@ def test_a_planner_failure_is_told_in_words():
         "the planner's last call ended 'timeout': ran out of time; best plan: ..."
     )
     assert planner_note([]) is None
+
+
+def test_pairs_that_could_not_run_are_counted_not_failed(tmp_path):
+    from planners.stl import parse, to_preorder
+
+    case = dataset.load("HouseWorld1")[0]
+    answers = tmp_path / "answers.json"
+    answers.write_text(json.dumps([f"STL: {to_preorder(parse(case.reference_stl))}"]))
+    cache = tmp_path / "cache"
+    common = ["eval", "--method", "translate", "--scenario", "HouseWorld1", "--workers", "1"]
+    recorded = [*common, "--cases", "0", "--out", str(tmp_path / "a")]
+    assert main([*recorded, "--llm", f"scripted:{answers}", "--cache", str(cache)]) == 0
+    out = tmp_path / "b"  # case 1's prompt was never recorded: a replay miss
+    assert main([*common, "--cases", "0:2", "--llm", f"replay:{cache}", "--out", str(out)]) == 1
+    index = Page(out / "index.html")
+    words = index.words()
+    assert "2 pairs: 1 succeeded , 0 failed , 1 could not run" in words
+    assert "1 missing (errors)" in words and "infrastructure error" in words
+    assert [a["class"] for a in index.all("td") if a.get("class") in ("ok", "fail", "err")] == [
+        "ok",
+        "err",
+    ]
+    page = Page(case_page(out, "translate", "HouseWorld1").parent / "0001.html").words()
+    assert "The pair could not run" in page and "replay_miss" in page
