@@ -259,7 +259,7 @@ def _reasons_html(pairs: list[Pair]) -> str:
         if pair.state == "success":
             continue
         kinds = (
-            {"infrastructure error"}
+            {"could not run (infrastructure)"}
             if pair.state == "error"
             else {reason_kind(w) for w in pair.why}
         )

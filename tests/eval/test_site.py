@@ -311,7 +311,7 @@ def test_pairs_that_could_not_run_are_counted_not_failed(tmp_path):
     index = Page(out / "index.html")
     words = index.words()
     assert "2 pairs: 1 succeeded , 0 failed , 1 could not run" in words
-    assert "1 missing (errors)" in words and "infrastructure error" in words
+    assert "1 missing (errors)" in words and "could not run (infrastructure)" in words
     assert [a["class"] for a in index.all("td") if a.get("class") in ("ok", "fail", "err")] == [
         "ok",
         "err",
