@@ -80,15 +80,15 @@ class Comparison:
         return out
 
     def markdown(self) -> str:
-        from agents.eval.report import _markdown_table
+        from agents.eval.report import markdown_table
 
         diffs = self.differences()
         return "\n".join(
             [
                 "## Success rates\n",
-                _markdown_table(self.rates),
+                markdown_table(self.rates),
                 "## Head to head (row solves, column does not)\n",
-                _markdown_table(self.head_to_head()),
+                markdown_table(self.head_to_head()),
                 f"{len(diffs)} case{'s' if len(diffs) != 1 else ''} where the runs disagree.",
             ]
         )

@@ -166,7 +166,7 @@ class Report:
             if not present:
                 continue
             parts.append(f"## {title}\n")
-            parts.append(_markdown_table(self.table(present)))
+            parts.append(markdown_table(self.table(present)))
             notes = ", ".join(f"{s}: {scenario_note(s)}" for s in present)
             parts.append(f"\nSuccess rate (successes/cases) [95% Wilson interval]. {notes}.\n")
         errors = sum(c.errors for c in self.cells.values())
@@ -177,7 +177,7 @@ class Report:
                 "to retry them.\n"
             )
         parts.append("## Cost and time per method\n")
-        parts.append(_markdown_table(self.costs()))
+        parts.append(markdown_table(self.costs()))
         return "\n".join(parts)
 
     def write(self, directory: str | Path) -> dict[str, Path]:
@@ -223,7 +223,8 @@ class Report:
         return paths
 
 
-def _markdown_table(rows: list[list[str]]) -> str:
+def markdown_table(rows: list[list[str]]) -> str:
+    """A Markdown table; ``rows[0]`` is the header."""
     header, *body = rows
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(r) + " |" for r in body]
