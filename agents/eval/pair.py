@@ -9,9 +9,12 @@ from __future__ import annotations
 
 import json
 import os
-import re
+from functools import partial
 from pathlib import Path
 from typing import Any
+
+from agents.eval.store import plain
+from agents.llm.cache import slug
 
 ROW_FIELDS = (
     "case_id",
@@ -30,10 +33,6 @@ ROW_FIELDS = (
     "total_time_s",
     "final_stl",
 )
-
-
-def _slug(text: str) -> str:
-    return re.sub(r"[^A-Za-z0-9._-]+", "_", text)
 
 
 def run_pair(job: dict[str, Any]) -> dict[str, Any]:
@@ -65,7 +64,7 @@ def run_pair(job: dict[str, Any]) -> dict[str, Any]:
             Path(out)
             / "episodes"
             / job["scenario"]
-            / _slug(f"{job['method']}-{job.get('model') or 'none'}")
+            / slug(f"{job['method']}-{job.get('model') or 'none'}")
             / f"{int(job['case']):04d}.json"
         )
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -76,13 +75,7 @@ def run_pair(job: dict[str, Any]) -> dict[str, Any]:
             "trace": agent.trace,
         }
         tmp = path.with_suffix(".tmp")
-        tmp.write_text(json.dumps(episode, default=_plain))
+        tmp.write_text(json.dumps(episode, default=partial(plain, lenient=True)))
         os.replace(tmp, path)
         row["episode"] = str(path.relative_to(out))
     return row
-
-
-def _plain(value: Any) -> Any:
-    if hasattr(value, "tolist"):
-        return value.tolist()
-    return str(value)

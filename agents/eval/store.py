@@ -71,7 +71,7 @@ class ResultStore:
         return {row_key(row) for row in self.rows() if not is_error(row)}
 
     def append(self, row: dict[str, Any]) -> None:
-        line = (json.dumps(row, sort_keys=True, default=_plain) + "\n").encode()
+        line = (json.dumps(row, sort_keys=True, default=plain) + "\n").encode()
         fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
         try:
             written = os.write(fd, line)
@@ -82,8 +82,14 @@ class ResultStore:
             os.close(fd)
 
 
-def _plain(value: Any) -> Any:
-    """numpy scalars and arrays as plain JSON."""
+def plain(value: Any, *, lenient: bool = False) -> Any:
+    """numpy scalars and arrays as plain JSON (``json.dumps``'s ``default``).
+
+    Anything else is a ``TypeError`` (a results row must be plain data), or
+    its text where ``lenient`` (an episode file keeps whatever a trace holds).
+    """
     if hasattr(value, "tolist"):
         return value.tolist()
+    if lenient:
+        return str(value)
     raise TypeError(f"cannot write {type(value).__name__} to the results file")

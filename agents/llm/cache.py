@@ -39,8 +39,9 @@ def request_key(request: Request | ScoreRequest) -> str:
     return hashlib.sha256(canonical.encode()).hexdigest()
 
 
-def _slug(model: str) -> str:
-    return re.sub(r"[^A-Za-z0-9._-]+", "_", model) or "_"
+def slug(text: str) -> str:
+    """A name safe as one path component (a model's or a method's)."""
+    return re.sub(r"[^A-Za-z0-9._-]+", "_", text) or "_"
 
 
 class CachedClient:
@@ -87,7 +88,7 @@ class CachedClient:
     def can_score(self) -> bool:
         """Recording: whether the wrapped client can; replaying: whether scores were recorded."""
         if self.mode == "replay" or self.client is None:
-            return (self.root / _slug(self.model) / "scores").is_dir()
+            return (self.root / slug(self.model) / "scores").is_dir()
         return bool(getattr(self.client, "can_score", False))
 
     def ping(self) -> None:
@@ -97,14 +98,14 @@ class CachedClient:
             if ping is not None:
                 ping()
             return
-        folder = self.root / _slug(self.model)
+        folder = self.root / slug(self.model)
         if not folder.is_dir() or next(folder.glob("*.json"), None) is None:
             raise ReplayMissError(
                 f"replay directory {str(self.root)!r} holds no recorded answers of {self.model}"
             )
 
     def path_for(self, request: Request | ScoreRequest) -> Path:
-        folder = self.root / _slug(self.model)
+        folder = self.root / slug(self.model)
         if isinstance(request, ScoreRequest):
             folder = folder / "scores"
         return folder / f"{request_key(request)}.json"
