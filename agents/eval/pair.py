@@ -9,9 +9,12 @@ from __future__ import annotations
 
 import json
 import os
-import re
+from functools import partial
 from pathlib import Path
 from typing import Any
+
+from agents.eval.store import plain
+from agents.llm.cache import slug
 
 ROW_FIELDS = (
     "case_id",
@@ -34,7 +37,7 @@ ROW_FIELDS = (
 
 def pair_folder(method: str, model: str | None) -> str:
     """The folder name of a (method, model)'s files under a scenario: episodes, pages, pictures."""
-    return re.sub(r"[^A-Za-z0-9._-]+", "_", f"{method}-{model or 'none'}")
+    return slug(f"{method}-{model or 'none'}")
 
 
 def run_pair(job: dict[str, Any]) -> dict[str, Any]:
@@ -78,13 +81,7 @@ def run_pair(job: dict[str, Any]) -> dict[str, Any]:
             "trace": agent.trace,
         }
         tmp = path.with_suffix(".tmp")
-        tmp.write_text(json.dumps(episode, default=_plain))
+        tmp.write_text(json.dumps(episode, default=partial(plain, lenient=True)))
         os.replace(tmp, path)
         row["episode"] = str(path.relative_to(out))
     return row
-
-
-def _plain(value: Any) -> Any:
-    if hasattr(value, "tolist"):
-        return value.tolist()
-    return str(value)
