@@ -138,11 +138,6 @@ def _draw(out: Path, pair: Pair, episode: dict[str, Any], case: Any, fresh_after
         target.write_text(svg)
 
 
-def _relative(from_page: str, to: str) -> str:
-    depth = from_page.count("/")
-    return "../" * depth + to
-
-
 def build_pairs(out: Path, rows: list[dict[str, Any]], *, pictures: bool = True) -> list[Pair]:
     """Writes every pair's pictures and page; returns the pairs for the front page."""
     cases = _Cases()
@@ -169,14 +164,9 @@ def build_pairs(out: Path, rows: list[dict[str, Any]], *, pictures: bool = True)
                 episode = json.loads(path.read_text())
                 if pictures and case is not None:
                     _draw(out, pair, episode, case, path.stat().st_mtime)
-            nav = tuple(
-                _relative(pair.page, other.page) if other is not None else None
-                for other in (
-                    column[k - 1] if k > 0 else None,
-                    column[k + 1] if k + 1 < len(column) else None,
-                )
-            )
             root = "../" * pair.page.count("/")
+            before = root + column[k - 1].page if k > 0 else None
+            after = root + column[k + 1].page if k + 1 < len(column) else None
             series = _series(episode)
             html_text = case_page(
                 pair.row,
@@ -186,7 +176,7 @@ def build_pairs(out: Path, rows: list[dict[str, Any]], *, pictures: bool = True)
                 root=root,
                 pictures=[(c, root + p) for c, p in pair.pictures],
                 series=series,
-                nav=nav,  # type: ignore[arg-type]
+                nav=(before, after),
                 n_robots=pair.robots,
             )
             target = out / pair.page
