@@ -19,7 +19,7 @@ from typing import Any
 
 import gymnasium
 
-from autotamp_envs.env import AutoTAMPEnv, AutoTAMPParallelEnv
+from autotamp_envs.env import AutoTAMPEnv, AutoTAMPParallelEnv, CheckedEnv
 from autotamp_envs.scenario import Instance, Obstacle, Region, Scenario, Task
 
 #: The one table of scenarios: name -> "module:Class" (imported lazily).
@@ -69,8 +69,8 @@ def aec_env(name: str, **kwargs: Any) -> Any:
     return parallel_to_aec(parallel_env(name, **kwargs))
 
 
-def _make_single(name: str, **kwargs: Any) -> AutoTAMPEnv:
-    return AutoTAMPEnv(get_scenario(name), **kwargs)
+def _make_single(name: str, **kwargs: Any) -> CheckedEnv:
+    return CheckedEnv(AutoTAMPEnv(get_scenario(name), **kwargs))
 
 
 def register_envs() -> None:
@@ -78,7 +78,10 @@ def register_envs() -> None:
     for name in SINGLE_AGENT:
         if env_id(name) not in gymnasium.registry:
             gymnasium.register(
-                id=env_id(name), entry_point="autotamp_envs:_make_single", kwargs={"name": name}
+                id=env_id(name),
+                entry_point="autotamp_envs:_make_single",
+                kwargs={"name": name},
+                disable_env_checker=True,  # the entry point applies CheckedEnv instead
             )
     try:
         import pettingzoo

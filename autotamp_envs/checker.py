@@ -134,6 +134,15 @@ def _rho(x: float) -> str:
     return "-inf" if x == -math.inf else ("inf" if x == math.inf else f"{x:.3f}")
 
 
+def is_success(robustness: float, violations: Sequence[Sequence[str]]) -> bool:
+    """The success rule: positive robustness of the task and no violation for any robot.
+
+    Both control modes judge with it; ``violations`` are per robot and include
+    the goal-point check where the task has end points.
+    """
+    return robustness > 0 and not any(violations)
+
+
 def check(
     scenario: Scenario,
     task: Task,
@@ -170,5 +179,4 @@ def check(
 
         colors = {r.name: r.color for r in inst.regions}
         states = state_sequence(trajectories, regions, colors=colors)
-    success = rho > 0 and not any(violations)
-    return Outcome(success, rho, violations, failures, trajectories, states)
+    return Outcome(is_success(rho, violations), rho, violations, failures, trajectories, states)

@@ -1,16 +1,18 @@
 """The API layer: one PettingZoo ``ParallelEnv`` core, and a Gymnasium ``Env`` for one robot.
 
-Everything scenario-specific comes from a :class:`~autotamp_envs.scenario.Scenario`;
-physics from :mod:`autotamp_envs.sim`, judging from :mod:`autotamp_envs.checker`,
-the text from :mod:`autotamp_envs.text`, pictures from :mod:`autotamp_envs.render`.
+Glue only: everything scenario-specific comes from a
+:class:`~autotamp_envs.scenario.Scenario`; the action and its execution from
+:mod:`autotamp_envs.control`, the observation from
+:mod:`autotamp_envs.observation`, the reward from :mod:`autotamp_envs.reward`,
+judging from :mod:`autotamp_envs.checker`, the text and feedback wording from
+:mod:`autotamp_envs.text`, pictures from :mod:`autotamp_envs.render`.
 See docs/environments.md for the observation, the two control modes, the
 checker and the feedback.
 """
 
 from __future__ import annotations
 
-import importlib.util
-import math
+import copy
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
@@ -18,16 +20,18 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding
+from gymnasium.wrappers import PassiveEnvChecker
 from pettingzoo import ParallelEnv
 
-from autotamp_envs.checker import Outcome, check, contact_violations, goal_violation
-from autotamp_envs.plans import MAX_WAYPOINTS, PlanError, read_plan, stand_still
+from autotamp_envs.checker import Outcome
+from autotamp_envs.control import CONTROLS, VelocityControl, WaypointControl
+from autotamp_envs.observation import DictObservation
+from autotamp_envs.plans import MAX_WAYPOINTS
+from autotamp_envs.reward import clip_robustness, plan_reward, robustness_change
 from autotamp_envs.scenario import Instance, Scenario, Task
-from autotamp_envs.sim import World, execute_plans
-from autotamp_envs.spaces import WaypointPlan
-from autotamp_envs.text import CHARSET, MAX_TEXT_LENGTH, describe
+from autotamp_envs.sim import World
+from autotamp_envs.text import attempt_head, describe, episode_head, feedback_lines
 
-CONTROLS = ("waypoints", "velocity")
 FEEDBACKS = ("physical", "full")
 RENDER_MODES = ("rgb_array", "human")
 
@@ -38,6 +42,29 @@ def _scenario(scenario: str | Scenario) -> Scenario:
     from autotamp_envs import get_scenario
 
     return get_scenario(scenario)
+
+
+def _case_key(options: Any) -> int | str | None:
+    """The dataset case asked for in ``reset(options=...)``, checked; ``None`` for none.
+
+    Other keys are left alone (wrappers and test suites pass their own).
+    """
+    if options is None:
+        return None
+    if not isinstance(options, Mapping):
+        raise ValueError(
+            "reset options must be a dict such as {'case': 3} or {'case': 'Wall/i1/t01/p01/s1'}, "
+            f"got {type(options).__name__} {options!r}"
+        )
+    case = options.get("case")
+    if case is None or isinstance(case, str):
+        return case
+    if isinstance(case, (int, np.integer)) and not isinstance(case, (bool, np.bool_)):
+        return int(case)
+    raise ValueError(
+        "reset option 'case' is a dataset index (an integer) or a case id (a string), "
+        f"got {type(case).__name__} {case!r}"
+    )
 
 
 class AutoTAMPParallelEnv(ParallelEnv):
@@ -119,8 +146,18 @@ class AutoTAMPParallelEnv(ParallelEnv):
         n = self.scenario.n_agents
         self.possible_agents = [f"agent_{i}" for i in range(n)]
         self.agents: list[str] = []
-        self._obs_spaces = {a: self._make_obs_space() for a in self.possible_agents}
-        self._act_spaces = {a: self._make_action_space() for a in self.possible_agents}
+        self._observer = DictObservation(self.scenario)
+        if control == "velocity":
+            self._control: WaypointControl | VelocityControl = VelocityControl(
+                self.scenario, strict=self.strict, dt=self.dt, substeps=self.substeps
+            )
+        else:
+            self._control = WaypointControl(
+                self.scenario, max_waypoints=self.max_waypoints, strict=self.strict
+            )
+        # One space object per agent, so that seeding one leaves the others alone.
+        self._obs_spaces = {a: copy.deepcopy(self._observer.space) for a in self.possible_agents}
+        self._act_spaces = {a: copy.deepcopy(self._control.space) for a in self.possible_agents}
         self._rng: np.random.Generator | None = None
         self.task: Task | None = None
         self.formula: Any = None
@@ -128,42 +165,6 @@ class AutoTAMPParallelEnv(ParallelEnv):
         self._clear_episode()
 
     # --- spaces ---------------------------------------------------------------
-
-    def _bounds(self) -> tuple[float, float]:
-        x0, x1, y0, y1 = self.scenario.workspace
-        return min(x0, y0) - 1.0, max(x1, y1) + 1.0
-
-    def _make_obs_space(self) -> spaces.Dict:
-        lo, hi = self._bounds()
-        n = self.scenario.n_agents
-        n_regions = max(len(i.regions) for i in self.scenario.instances)
-        n_obstacles = max(len(i.obstacles) for i in self.scenario.instances)
-
-        def boxes(k: int, cols: int) -> spaces.Box:
-            return spaces.Box(lo, hi, shape=(k, cols), dtype=np.float32)
-
-        return spaces.Dict(
-            {
-                "text": spaces.Text(MAX_TEXT_LENGTH, min_length=0, charset=CHARSET),
-                "positions": boxes(n, 2),
-                "goals": boxes(n, 2),
-                "goal_mask": spaces.MultiBinary(n),
-                "regions": boxes(n_regions, 4),
-                "region_mask": spaces.MultiBinary(n_regions),
-                "obstacles": boxes(n_obstacles, 4),
-                "obstacle_mask": spaces.MultiBinary(n_obstacles),
-                "time": spaces.Box(0.0, self.scenario.horizon, shape=(1,), dtype=np.float32),
-                "agent": spaces.Discrete(n),
-            }
-        )
-
-    def _make_action_space(self) -> spaces.Space:
-        vmax = max(i.vmax for i in self.scenario.instances)
-        if self.control == "velocity":
-            return spaces.Box(-vmax, vmax, shape=(2,), dtype=np.float32)
-        return WaypointPlan(
-            self.max_waypoints, self.scenario.workspace, self.scenario.horizon, vmax
-        )
 
     def observation_space(self, agent: str) -> spaces.Space:
         return self._obs_spaces[agent]
@@ -179,8 +180,6 @@ class AutoTAMPParallelEnv(ParallelEnv):
         self._plans: list[np.ndarray] | None = None
         self._trajectories: list[np.ndarray] | None = None
         self._outcome: Outcome | None = None
-        self._world: World | None = None
-        self._samples: list[list[tuple[float, float, float]]] = []
         self._t = 0.0
         self._rho = 0.0
         self._done = False
@@ -203,8 +202,12 @@ class AutoTAMPParallelEnv(ParallelEnv):
     def reset_with(
         self, rng: np.random.Generator, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, dict[str, Any]], dict[str, dict[str, Any]]]:
-        """:meth:`reset` drawing from ``rng`` (the Gymnasium wrapper passes its ``np_random``)."""
-        case = (options or {}).get("case")
+        """:meth:`reset` drawing from ``rng`` (the Gymnasium wrapper passes its ``np_random``).
+
+        A reset that fails (bad options, unknown case) raises ``ValueError`` and
+        leaves the env as it was: an episode in progress goes on.
+        """
+        case = _case_key(options)
         if case is not None:
             task = self._case_task(case)
         else:
@@ -227,13 +230,7 @@ class AutoTAMPParallelEnv(ParallelEnv):
             self.render()
         return obs, infos
 
-    def _case_task(self, case: Any) -> Task:
-        if importlib.util.find_spec("autotamp_envs.dataset") is None:
-            raise RuntimeError(
-                f"reset(options={{'case': {case!r}}}) needs the dataset module "
-                "autotamp_envs.dataset, which is not part of this installation yet; "
-                "reset without a case to get the scenario's default task"
-            )
+    def _case_task(self, case: int | str) -> Task:
         from autotamp_envs import dataset
 
         item = dataset.case_for(self.scenario.name, case)  # an index or a case id
@@ -249,16 +246,14 @@ class AutoTAMPParallelEnv(ParallelEnv):
             raise ValueError(
                 f"task has {len(task.starts)} starts for {self.scenario.n_agents} robot(s)"
             )
-        self.scenario.instance_index(task.instance)
-        inst = self.scenario.instances[task.instance]
-        self.task = task
-        self.formula = parse(task.formula, inst.region_boxes(), n_agents=self.scenario.n_agents)
+        inst = self.scenario.instances[self.scenario.instance_index(task.instance)]
+        formula = parse(task.formula, inst.region_boxes(), n_agents=self.scenario.n_agents)
+        self.task, self.formula = task, formula
         self.agents = self.possible_agents[:]
         self._clear_episode()
-        if self.control == "velocity":
-            self._world = self._new_world()
-            self._samples = [[(x, y, 0.0)] for x, y in task.starts]
-            self._rho = self._clipped(self._velocity_robustness())
+        if isinstance(self._control, VelocityControl):
+            self._control.start(task, self._new_world(), formula, inst.region_boxes())
+            self._rho = clip_robustness(self._control.robustness(), self.scenario.workspace)
 
     def _new_world(self) -> World:
         inst = self.instance
@@ -275,10 +270,14 @@ class AutoTAMPParallelEnv(ParallelEnv):
     # --- stepping -------------------------------------------------------------
 
     def step(self, actions: Mapping[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
-        """Execute one plan per robot (waypoints) or one ``step_dt`` of velocities."""
+        """Execute one plan per robot (waypoints) or one ``step_dt`` of velocities.
+
+        A bad action raises ``ValueError`` (``strict=True``) before anything
+        runs, so the episode can go on with a corrected one.
+        """
         if self.task is None or self._done:
             raise RuntimeError("the episode is over (or never started): call reset()")
-        if self.control == "waypoints":
+        if isinstance(self._control, WaypointControl):
             return self._step_waypoints(actions)
         return self._step_velocity(actions)
 
@@ -308,122 +307,36 @@ class AutoTAMPParallelEnv(ParallelEnv):
         return by_index, general, missing
 
     def _step_waypoints(self, actions: Mapping[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
-        task = self.task
         by_index, general, rejected = self._sort_actions(actions)
-        plans: list[np.ndarray] = []
-        for i, name in enumerate(self.possible_agents):
-            plan = None
-            if i in by_index:
-                try:
-                    plan = read_plan(
-                        by_index[i], name, task.starts[i], max_waypoints=self.max_waypoints
-                    )
-                except PlanError as exc:
-                    if self.strict:
-                        raise
-                    rejected[i] = exc.reason
-            plans.append(stand_still(task.starts[i]) if plan is None else plan)
-        world = self._new_world()
-        trajectories = execute_plans(world, plans)
-        outcome = check(
-            self.scenario, task, self.formula, plans, trajectories, world.contacts, rejected
+        plans, outcome = self._control.run(
+            self.task, self.formula, self.possible_agents, by_index, rejected, self._new_world
         )
         for v in outcome.violations:
             v[:0] = general
         outcome.success = outcome.success and not general
         self._attempt += 1
-        self._plans, self._trajectories, self._outcome = plans, trajectories, outcome
+        self._plans, self._trajectories, self._outcome = plans, outcome.trajectories, outcome
         done = outcome.success or self._attempt >= self.max_attempts
-        self._feedback_lines = [] if outcome.success else self._feedback_text(outcome)
-        return self._finish_step(outcome, 1.0 if outcome.success else 0.0, done, False)
-
-    def _read_velocities(self, by_index: dict[int, Any], rejected: dict[int, str]) -> np.ndarray:
-        vel = np.zeros((self.scenario.n_agents, 2))
-        for i, name in enumerate(self.possible_agents):
-            if i not in by_index:
-                continue
-            try:
-                v = np.asarray(by_index[i], dtype=float)
-                if v.shape != (2,):
-                    raise ValueError(f"a velocity command is (vx, vy), got shape {v.shape}")
-                if not np.all(np.isfinite(v)):
-                    raise ValueError(f"the velocity command {v.tolist()} is not finite")
-            except (TypeError, ValueError) as exc:
-                if self.strict:
-                    raise ValueError(f"{name}: {exc}") from None
-                rejected[i] = str(exc)
-                continue
-            vel[i] = v
-        return vel
+        self._feedback_lines = self._feedback_text(outcome)
+        return self._finish_step(outcome, plan_reward(outcome.success), done, False)
 
     def _step_velocity(self, actions: Mapping[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
-        task, world = self.task, self._world
+        ctl = self._control
         by_index, general, rejected = self._sort_actions(actions)
-        vel = self._read_velocities(by_index, rejected)
-        # Sampled at the physics rate, as plans are: a region crossed within one
-        # step still shows in the robustness.
-        n0 = len(self._samples[0])
-        for k in range(self.substeps):
-            world.step(vel)
-            t = round((n0 + k) * self.dt, 9)
-            for i, (x, y) in enumerate(world.positions):
-                self._samples[i].append((float(x), float(y), t))
-        self._t = round(self._t + self.step_dt, 9)
-        trajectories = [np.array(s) for s in self._samples]
-        violations = []
-        for i in range(self.scenario.n_agents):
-            v = list(general)
-            if i in rejected:
-                v.append(f"command rejected: {rejected[i]}")
-            v += contact_violations(world.contacts, i)
-            violations.append(v)
-        rho = self._velocity_robustness(trajectories)
-        at_goals = all(
-            not goal_violation(self.scenario, None if task.goals is None else task.goals[i], tr)
-            for i, tr in enumerate(trajectories)
-        )
-        success = rho > 0 and at_goals and not any(violations)
-        failed = any(violations)
-        truncated = not (success or failed) and self._t >= self.scenario.plan_horizon(task) - 1e-9
-        done = success or failed or truncated
-        if done and not success:
-            for i, tr in enumerate(trajectories):
-                goal = None if task.goals is None else task.goals[i]
-                violations[i] += goal_violation(self.scenario, goal, tr)
-        outcome = Outcome(success, rho, violations, [], trajectories)
-        if done:
-            outcome = self._final_velocity_outcome(outcome)
-        reward = self._clipped(rho) - self._rho
-        self._rho = self._clipped(rho)
-        self._trajectories, self._outcome = trajectories, outcome
+        vel = ctl.read(self.possible_agents, by_index, rejected)
+        ctl.advance(vel)
+        self._t = ctl.t
+        rho = ctl.robustness()
+        outcome, terminated, truncated = ctl.judge(self.task, rho, general, rejected)
+        if terminated or truncated:
+            outcome = ctl.finish(outcome, self.formula, self.task)
+        current = clip_robustness(rho, self.scenario.workspace)
+        reward = robustness_change(self._rho, current)
+        self._rho = current
+        self._trajectories, self._outcome = outcome.trajectories, outcome
         self._attempt = 1  # a velocity episode is one attempt
-        self._feedback_lines = self._feedback_text(outcome) if done and not success else []
-        return self._finish_step(outcome, float(reward), success or failed, truncated)
-
-    def _final_velocity_outcome(self, outcome: Outcome) -> Outcome:
-        """At the end of a velocity episode: task failures and state sequences, as for plans."""
-        from autotamp_envs.checker import task_failures
-        from planners.stl.states import state_sequence
-
-        inst = self.instance
-        regions = inst.region_boxes()
-        if not outcome.robustness > 0:
-            outcome.task_failures = task_failures(self.formula, outcome.trajectories, regions)
-        colors = {r.name: r.color for r in inst.regions}
-        outcome.state_sequences = state_sequence(outcome.trajectories, regions, colors=colors)
-        return outcome
-
-    def _velocity_robustness(self, trajectories: list[np.ndarray] | None = None) -> float:
-        from planners.stl.robustness import robustness
-
-        if trajectories is None:
-            trajectories = [np.array(s) for s in self._samples]
-        return float(robustness(self.formula, trajectories, self.instance.region_boxes()))
-
-    def _clipped(self, rho: float) -> float:
-        x0, x1, y0, y1 = self.scenario.workspace
-        diag = math.hypot(x1 - x0, y1 - y0)
-        return float(np.clip(rho, -diag, diag))
+        self._feedback_lines = self._feedback_text(outcome) if terminated or truncated else []
+        return self._finish_step(outcome, float(reward), terminated, truncated)
 
     def _finish_step(
         self, outcome: Outcome, reward: float, terminated: bool, truncated: bool
@@ -458,73 +371,29 @@ class AutoTAMPParallelEnv(ParallelEnv):
     # --- feedback and observations -----------------------------------------------
 
     def _feedback_text(self, outcome: Outcome) -> list[str]:
-        """The lines the next observation shows about a failed attempt."""
-        if self.control == "waypoints":
-            head = f"Feedback: attempt {self._attempt} of {self.max_attempts} failed."
-        else:
-            head = f"Feedback: the episode failed at t = {self._t:g} s."
-        lines = [head]
-        for name, v in zip(self.possible_agents, outcome.violations, strict=True):
-            lines += [f"  {name} {item}" for item in v]
-        if self.feedback == "full":
-            lines += [f"  task part {item}" for item in outcome.task_failures]
-        elif not any(outcome.violations):
-            lines.append(
-                "  The plan was executed without collisions or limit violations, "
-                "but the task was not accomplished."
-            )
-        left = self.max_attempts - self._attempt
-        if self.control == "waypoints" and left > 0:
-            lines.append(f"Attempts left: {left}.")
-        return lines
+        """The lines the next observation shows about a failed attempt (none after success)."""
+        if outcome.success:
+            return []
+        waypoints = isinstance(self._control, WaypointControl)
+        return feedback_lines(
+            self.possible_agents,
+            outcome.violations,
+            outcome.task_failures,
+            head=attempt_head(self._attempt, self.max_attempts)
+            if waypoints
+            else episode_head(self._t),
+            full=self.feedback == "full",
+            attempts_left=self.max_attempts - self._attempt if waypoints else 0,
+        )
 
     def _positions(self) -> np.ndarray:
-        if self._world is not None:
-            return self._world.positions
+        if isinstance(self._control, VelocityControl) and self._control.world is not None:
+            return self._control.world.positions
         return np.array(self.task.starts, dtype=float)
 
     def _observations(self) -> dict[str, dict[str, Any]]:
-        task, inst = self.task, self.instance
-        text = describe(
-            self.scenario,
-            task,
-            self.possible_agents,
-            max_waypoints=self.max_waypoints,
-            feedback=self._feedback_lines,
-        )
-        space = self._obs_spaces[self.possible_agents[0]]
-        n_regions = space["regions"].shape[0]
-        n_obstacles = space["obstacles"].shape[0]
-        n = self.scenario.n_agents
-        positions = self._positions()
-        goals = np.array(task.starts, dtype=float)  # a robot without a goal: its start
-        goal_mask = np.zeros(n, dtype=np.int8)
-        for i in range(n):
-            if task.goals is not None and task.goals[i] is not None:
-                goals[i], goal_mask[i] = task.goals[i], 1
-            elif task.goal_regions is not None and task.goal_regions[i] is not None:
-                b = inst.region(task.goal_regions[i]).box
-                goals[i], goal_mask[i] = ((b[0] + b[1]) / 2, (b[2] + b[3]) / 2), 1
-        regions = np.zeros((n_regions, 4), dtype=np.float32)
-        regions[: len(inst.regions)] = [r.box for r in inst.regions]
-        obstacles = np.zeros((n_obstacles, 4), dtype=np.float32)
-        obstacles[: len(inst.obstacles)] = [o.box for o in inst.obstacles]
-        lo, hi = self._bounds()
-        out = {}
-        for i, a in enumerate(self.possible_agents):
-            out[a] = {
-                "text": text,
-                "positions": np.clip(positions, lo, hi).astype(np.float32),
-                "goals": np.clip(goals, lo, hi).astype(np.float32),
-                "goal_mask": goal_mask.copy(),
-                "regions": regions.copy(),
-                "region_mask": (np.arange(n_regions) < len(inst.regions)).astype(np.int8),
-                "obstacles": obstacles.copy(),
-                "obstacle_mask": (np.arange(n_obstacles) < len(inst.obstacles)).astype(np.int8),
-                "time": np.array([min(self._t, self.scenario.horizon)], dtype=np.float32),
-                "agent": np.int64(i),
-            }
-        return out
+        obs = self._observer.observe(self.task, self._positions(), self._t, self.observe_text())
+        return dict(zip(self.possible_agents, obs, strict=True))
 
     def observe_text(self) -> str:
         """The current text observation (what an LLM would be shown now)."""
@@ -556,8 +425,8 @@ class AutoTAMPParallelEnv(ParallelEnv):
         from autotamp_envs.render import draw_frame
 
         trajectories = self._trajectories
-        if self.control == "velocity" and self._samples:
-            trajectories = [np.array(s) for s in self._samples]
+        if isinstance(self._control, VelocityControl) and self._control.world is not None:
+            trajectories = self._control.trajectories()
         status = (
             None if self._outcome is None else ("success" if self._outcome.success else "failed")
         )
@@ -586,6 +455,26 @@ class AutoTAMPParallelEnv(ParallelEnv):
         if self._window is not None:
             self._window.close()
             self._window = None
+
+
+class CheckedEnv(PassiveEnvChecker):
+    """Gymnasium's passive checker, recovering from a first ``reset`` that raised.
+
+    The stock checker marks its reset check done before the reset runs, so
+    after a failed first reset it later compares a step with reset data it
+    never got and fails inside Gymnasium. The registered ids apply this one
+    instead (their specs set ``disable_env_checker``), so an env whose first
+    reset was refused (bad options) is as usable as any other.
+    """
+
+    def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
+        first = not self.checked_reset
+        try:
+            return super().reset(**kwargs)
+        except Exception:
+            if first:
+                self.checked_reset = False
+            raise
 
 
 class AutoTAMPEnv(gym.Env):

@@ -101,6 +101,44 @@ def describe(
     return clean("\n".join(lines) + "\n")
 
 
+def feedback_lines(
+    agent_names: Sequence[str],
+    violations: Sequence[Sequence[str]],
+    task_failures: Sequence[str],
+    *,
+    head: str,
+    full: bool,
+    attempts_left: int = 0,
+) -> list[str]:
+    """The lines the next observation shows about a failed attempt or episode.
+
+    ``head`` says what failed (an attempt, or a velocity episode at time t);
+    the task parts that failed are listed only with ``full`` (``feedback="full"``),
+    otherwise a clean run says just that the task was not accomplished.
+    """
+    lines = [head]
+    for name, items in zip(agent_names, violations, strict=True):
+        lines += [f"  {name} {item}" for item in items]
+    if full:
+        lines += [f"  task part {item}" for item in task_failures]
+    elif not any(violations):
+        lines.append(
+            "  The plan was executed without collisions or limit violations, "
+            "but the task was not accomplished."
+        )
+    if attempts_left > 0:
+        lines.append(f"Attempts left: {attempts_left}.")
+    return lines
+
+
+def attempt_head(attempt: int, max_attempts: int) -> str:
+    return f"Feedback: attempt {attempt} of {max_attempts} failed."
+
+
+def episode_head(t: float) -> str:
+    return f"Feedback: the episode failed at t = {t:g} s."
+
+
 # --- formulas in words (feedback="full") ---------------------------------------
 
 
