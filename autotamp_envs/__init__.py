@@ -1,13 +1,13 @@
 """The AutoTAMP scenarios as Gymnasium and PettingZoo environments.
 
 >>> import gymnasium as gym, autotamp_envs
->>> env = gym.make("autotamp/HouseWorld1-v0")            # one robot: Gymnasium
+>>> env = gym.make("autotamp/HouseWorld1-v0")            # Gymnasium (any of the six)
 >>> par = autotamp_envs.parallel_env("Wall", instance=1)  # any of the six: PettingZoo
 
-Importing this package registers ``autotamp/<Name>-v0`` with Gymnasium (the
-single-robot scenarios) and with PettingZoo's registry (all six, parallel
-form). Gymnasium 1.x has no plugin entry points, so the import is what
-registers; ``gym.make("autotamp_envs:autotamp/HouseWorld1-v0")`` imports it
+Importing this package registers ``autotamp/<Name>-v0`` for all six with
+Gymnasium (the multi-robot ones centrally controlled: joint action, team
+reward) and with PettingZoo's registry (parallel and AEC forms). Gymnasium
+1.x has no plugin entry points, so the import is what registers; ``gym.make("autotamp_envs:autotamp/HouseWorld1-v0")`` imports it
 for you.
 """
 
@@ -19,7 +19,7 @@ from typing import Any
 
 import gymnasium
 
-from autotamp_envs.env import AutoTAMPEnv, AutoTAMPParallelEnv, CheckedEnv
+from autotamp_envs.env import AutoTAMPEnv, AutoTAMPParallelEnv, CheckedEnv, max_velocity_steps
 from autotamp_envs.scenario import Instance, Obstacle, Region, Scenario, Task
 
 #: The one table of scenarios: name -> "module:Class" (imported lazily).
@@ -31,7 +31,7 @@ SCENARIOS: dict[str, str] = {
     "Rover": "autotamp_envs.scenarios.rover:Rover",
     "Wall": "autotamp_envs.scenarios.wall:Wall",
 }
-#: Scenarios with one robot: these also get a Gymnasium id.
+#: Scenarios with one robot.
 SINGLE_AGENT: tuple[str, ...] = ("HouseWorld1", "HouseWorld2", "ChipsChallenge")
 NAMESPACE = "autotamp"
 VERSION = 0
@@ -69,18 +69,25 @@ def aec_env(name: str, **kwargs: Any) -> Any:
     return parallel_to_aec(parallel_env(name, **kwargs))
 
 
-def _make_single(name: str, **kwargs: Any) -> CheckedEnv:
+def _make_gym(name: str, **kwargs: Any) -> CheckedEnv:
     return CheckedEnv(AutoTAMPEnv(get_scenario(name), **kwargs))
+
+
+def max_episode_steps(name: str) -> int:
+    """The spec's ``max_episode_steps``: the env's own longest velocity episode at the
+    default ``step_dt`` (0.1 s). Waypoint episodes end after ``max_attempts`` steps."""
+    return max_velocity_steps(get_scenario(name), 0.1)
 
 
 def register_envs() -> None:
     """Register every id with Gymnasium and PettingZoo (done at import; idempotent)."""
-    for name in SINGLE_AGENT:
+    for name in SCENARIOS:  # the multi-robot ones centrally controlled
         if env_id(name) not in gymnasium.registry:
             gymnasium.register(
                 id=env_id(name),
-                entry_point="autotamp_envs:_make_single",
+                entry_point="autotamp_envs:_make_gym",
                 kwargs={"name": name},
+                max_episode_steps=max_episode_steps(name),
                 disable_env_checker=True,  # the entry point applies CheckedEnv instead
             )
     try:
@@ -117,6 +124,7 @@ __all__ = [
     "aec_env",
     "env_id",
     "get_scenario",
+    "max_episode_steps",
     "parallel_env",
     "register_envs",
 ]

@@ -15,6 +15,7 @@ is :func:`~autotamp_envs.checker.is_success` with the goal points checked.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -29,6 +30,7 @@ from autotamp_envs.checker import (
     task_failures,
 )
 from autotamp_envs.plans import PlanError, read_plan, stand_still
+from autotamp_envs.progress import Progress
 from autotamp_envs.scenario import Scenario, Task
 from autotamp_envs.sim import World, execute_plans
 from autotamp_envs.spaces import WaypointPlan
@@ -85,46 +87,114 @@ class WaypointControl:
         return plans, outcome
 
 
+class _Recompute:
+    """Robustness of the whole trajectory so far, recomputed (until an online monitor is there)."""
+
+    def __init__(self, formula: Any, regions: dict[str, list[float]], source: Any) -> None:
+        self.formula, self.regions, self.source = formula, regions, source
+
+    def update(self, samples: Any) -> float:
+        from planners.stl.robustness import robustness
+
+        return float(robustness(self.formula, self.source(), self.regions))
+
+
+def task_monitor(formula: Any, regions: dict[str, list[float]], n_agents: int, source: Any) -> Any:
+    """An object whose ``update(new rows per robot)`` returns the robustness so far.
+
+    ``planners.stl.OnlineMonitor`` where it exists (cost per step independent
+    of the episode's length); else the offline robustness of ``source()``.
+    """
+    try:
+        from planners.stl import OnlineMonitor
+    except ImportError:
+        return _Recompute(formula, regions, source)
+    return OnlineMonitor(formula, regions, n_agents=n_agents)
+
+
+@dataclass
+class VelocityStep:
+    """What one velocity step amounts to, before rewards and observations."""
+
+    robustness: float
+    success: bool
+    violations: list[list[str]]
+    collided: bool
+    terminated: bool
+    truncated: bool
+
+
 class VelocityControl:
     """One step = ``substeps`` physics steps of one velocity command per robot.
 
-    Holds the episode's world and samples; :meth:`start` begins an episode.
+    Holds the episode's world, its samples (a growing buffer), the task's
+    online robustness and, with ``track_progress``, the task-progress
+    features; :meth:`start` begins an episode.
     """
 
     name = "velocity"
 
-    def __init__(self, scenario: Scenario, *, strict: bool, dt: float, substeps: int) -> None:
+    def __init__(
+        self,
+        scenario: Scenario,
+        *,
+        strict: bool,
+        dt: float,
+        substeps: int,
+        track_progress: bool = False,
+    ) -> None:
         self.scenario = scenario
         self.strict = strict
         self.dt = dt
         self.substeps = substeps
         self.step_dt = substeps * dt
+        self.track_progress = track_progress
         vmax = max_vmax(scenario)
         self.space = spaces.Box(-vmax, vmax, shape=(2,), dtype=np.float32)
         self.world: World | None = None
+        self.progress: Progress | None = None
         self.t = 0.0
-        self._samples: list[list[tuple[float, float, float]]] = []
-        self._formula: Any = None
-        self._regions: dict[str, list[float]] = {}
+        self.rho = -np.inf
+        self._buf = np.zeros((scenario.n_agents, 0, 3))
+        self._len = 0
+        self._monitor: Any = None
 
     def start(
         self, task: Task, world: World, formula: Any, regions: dict[str, list[float]]
     ) -> None:
         """Begin an episode of ``task`` in ``world``, judged against ``formula``."""
+        n = self.scenario.n_agents
         self.world = world
         self.t = 0.0
-        self._samples = [[(float(x), float(y), 0.0)] for x, y in task.starts]
-        self._formula, self._regions = formula, regions
-
-    def robustness(self) -> float:
-        """The task's robustness on the trajectory so far."""
-        from planners.stl.robustness import robustness
-
-        return float(robustness(self._formula, self.trajectories(), self._regions))
+        cap = 1 + self.substeps * 64
+        self._buf = np.zeros((n, cap, 3))
+        self._buf[:, 0, :2] = task.starts
+        self._len = 1
+        self._monitor = task_monitor(formula, regions, n, self.trajectories)
+        self.rho = float(self._monitor.update([self._buf[i, :1].copy() for i in range(n)]))
+        self.progress = None
+        if self.track_progress:
+            slots = max(len(i.regions) for i in self.scenario.instances)
+            self.progress = Progress(
+                list(regions.values()), list(regions), n, formula, self.scenario.horizon, slots
+            )
+            self.progress.update(self._buf[:, :1, :2].transpose(1, 0, 2), np.zeros(1))
 
     def trajectories(self) -> list[np.ndarray]:
-        """The episode so far, one ``(N, 3)`` array of ``(x, y, t)`` per robot."""
-        return [np.array(s) for s in self._samples]
+        """The episode so far, one ``(N, 3)`` array of ``(x, y, t)`` per robot (views)."""
+        return [self._buf[i, : self._len] for i in range(self.scenario.n_agents)]
+
+    @property
+    def positions(self) -> np.ndarray:
+        return self._buf[:, self._len - 1, :2]
+
+    def velocities(self) -> np.ndarray:
+        """Mean velocity over the last step (zero at the start)."""
+        if self._len < 2:
+            return np.zeros((self.scenario.n_agents, 2))
+        back = min(self.substeps, self._len - 1)
+        buf = self._buf
+        return (buf[:, self._len - 1, :2] - buf[:, self._len - 1 - back, :2]) / (back * self.dt)
 
     def read(
         self, agent_names: list[str], actions: dict[int, Any], rejected: dict[int, str]
@@ -149,57 +219,65 @@ class VelocityControl:
         return vel
 
     def advance(self, vel: np.ndarray) -> None:
-        """Run the physics steps of one command, sampling every ``dt``."""
-        world = self.world
-        n0 = len(self._samples[0])
-        for k in range(self.substeps):
-            world.step(vel)
-            t = round((n0 + k) * self.dt, 9)
-            for i, (x, y) in enumerate(world.positions):
-                self._samples[i].append((float(x), float(y), t))
+        """Run the physics steps of one command, sampling every ``dt``; update the monitors."""
+        k, n0 = self.substeps, self._len
+        xy = self.world.advance(vel, k)  # (k, n, 2)
+        times = np.round((n0 + np.arange(k)) * self.dt, 9)
+        if n0 + k > self._buf.shape[1]:
+            grown = np.zeros((self._buf.shape[0], 2 * (n0 + k), 3))
+            grown[:, :n0] = self._buf[:, :n0]
+            self._buf = grown
+        block = self._buf[:, n0 : n0 + k]
+        block[:, :, :2] = xy.transpose(1, 0, 2)
+        block[:, :, 2] = times
+        self._len = n0 + k
         self.t = round(self.t + self.step_dt, 9)
+        self.rho = float(self._monitor.update([block[i].copy() for i in range(len(block))]))
+        if self.progress is not None:
+            self.progress.update(xy, times)
 
-    def judge(
-        self,
-        task: Task,
-        rho: float,
-        general: list[str],
-        rejected: dict[int, str],
-    ) -> tuple[Outcome, bool, bool]:
-        """The step's outcome, whether it ended the episode (success or a violation), truncated.
-
-        ``rho`` is the task's robustness on the trajectory so far.
-        """
-        trajectories = self.trajectories()
+    def judge(self, task: Task, general: list[str], rejected: dict[int, str]) -> VelocityStep:
+        """The checker's rules on the episode so far: contacts end it, success needs the goals."""
         n = self.scenario.n_agents
+        contacts = self.world.contacts
         violations = []
         for i in range(n):
             v = list(general)
             if i in rejected:
                 v.append(f"command rejected: {rejected[i]}")
-            v += contact_violations(self.world.contacts, i)
+            if contacts:
+                v += contact_violations(contacts, i)
             violations.append(v)
+        last = self._buf[:, self._len - 1 : self._len]
         goal_misses = [
-            goal_violation(self.scenario, None if task.goals is None else task.goals[i], tr)
-            for i, tr in enumerate(trajectories)
+            goal_violation(self.scenario, None if task.goals is None else task.goals[i], last[i])
+            for i in range(n)
         ]
-        success = is_success(rho, [v + g for v, g in zip(violations, goal_misses, strict=True)])
+        success = is_success(
+            self.rho, [v + g for v, g in zip(violations, goal_misses, strict=True)]
+        )
         failed = any(violations)
-        horizon = self.scenario.plan_horizon(task)
-        truncated = not (success or failed) and self.t >= horizon - 1e-9
+        truncated = not (success or failed) and self.t >= self.scenario.plan_horizon(task) - 1e-9
         if (failed or truncated) and not success:
             for v, g in zip(violations, goal_misses, strict=True):
                 v += g
-        return Outcome(success, rho, violations, [], trajectories), success or failed, truncated
+        return VelocityStep(
+            self.rho, success, violations, bool(contacts), success or failed, truncated
+        )
 
-    def finish(self, outcome: Outcome, formula: Any, task: Task) -> Outcome:
-        """At the end of an episode: failed task parts and state sequences, as for plans."""
+    def outcome(self, step: VelocityStep, formula: Any, task: Task, final: bool) -> Outcome:
+        """The step as an :class:`Outcome`; at the end of an episode with task failures and
+        state sequences, as for plans."""
+        trajectories = [tr.copy() for tr in self.trajectories()] if final else []
+        out = Outcome(step.success, step.robustness, step.violations, [], trajectories)
+        if not final:
+            return out
         from planners.stl.states import state_sequence
 
         inst = self.scenario.instances[task.instance]
         regions = inst.region_boxes()
-        if not outcome.robustness > 0:
-            outcome.task_failures = task_failures(formula, outcome.trajectories, regions)
+        if not out.robustness > 0:
+            out.task_failures = task_failures(formula, trajectories, regions)
         colors = {r.name: r.color for r in inst.regions}
-        outcome.state_sequences = state_sequence(outcome.trajectories, regions, colors=colors)
-        return outcome
+        out.state_sequences = state_sequence(trajectories, regions, colors=colors)
+        return out

@@ -13,6 +13,7 @@ checker and the feedback.
 from __future__ import annotations
 
 import copy
+import math
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
@@ -25,9 +26,10 @@ from pettingzoo import ParallelEnv
 
 from autotamp_envs.checker import Outcome
 from autotamp_envs.control import CONTROLS, VelocityControl, WaypointControl
-from autotamp_envs.observation import DictObservation
+from autotamp_envs.observation import OBSERVATIONS, ArrayObservation, DictObservation
 from autotamp_envs.plans import MAX_WAYPOINTS
-from autotamp_envs.reward import clip_robustness, plan_reward, robustness_change
+from autotamp_envs.progress import feature_count
+from autotamp_envs.reward import REWARDS, goal_margin, plan_reward, potential, velocity_reward
 from autotamp_envs.scenario import Instance, Scenario, Task
 from autotamp_envs.sim import World
 from autotamp_envs.text import attempt_head, describe, episode_head, feedback_lines
@@ -42,6 +44,17 @@ def _scenario(scenario: str | Scenario) -> Scenario:
     from autotamp_envs import get_scenario
 
     return get_scenario(scenario)
+
+
+def max_velocity_steps(scenario: Scenario, step_dt: float) -> int:
+    """Steps of the longest velocity episode: the longest time allowed over ``step_dt``."""
+    limits = [i.time_limit for i in scenario.instances]
+    longest = (
+        max(limits)
+        if scenario.hard_time_limit and all(t is not None for t in limits)
+        else scenario.horizon
+    )
+    return math.ceil(longest / step_dt - 1e-9)
 
 
 def _case_key(options: Any) -> int | str | None:
@@ -117,10 +130,21 @@ class AutoTAMPParallelEnv(ParallelEnv):
         max_waypoints: int = MAX_WAYPOINTS,
         dt: float = 0.01,
         step_dt: float = 0.1,
+        observation: str = "dict",
+        reward: str | None = None,
     ) -> None:
         self.scenario = _scenario(scenario)
         if control not in CONTROLS:
             raise ValueError(f"control must be one of {CONTROLS}, got {control!r}")
+        if observation not in OBSERVATIONS:
+            raise ValueError(f"observation must be one of {OBSERVATIONS}, got {observation!r}")
+        if reward is not None and reward not in REWARDS:
+            raise ValueError(f"reward must be None or one of {REWARDS}, got {reward!r}")
+        if control == "waypoints" and reward == "robustness":
+            raise ValueError(
+                "reward='robustness' is for control='velocity'; a waypoints attempt is "
+                "rewarded 1 on success (reward='sparse')"
+            )
         if feedback not in FEEDBACKS:
             raise ValueError(f"feedback must be one of {FEEDBACKS}, got {feedback!r}")
         if render_mode is not None and render_mode not in RENDER_MODES:
@@ -146,10 +170,20 @@ class AutoTAMPParallelEnv(ParallelEnv):
         n = self.scenario.n_agents
         self.possible_agents = [f"agent_{i}" for i in range(n)]
         self.agents: list[str] = []
-        self._observer = DictObservation(self.scenario)
+        self.observation = observation
+        self.reward = reward or ("robustness" if control == "velocity" else "sparse")
+        self._observer: DictObservation | ArrayObservation = (
+            DictObservation(self.scenario)
+            if observation == "dict"
+            else ArrayObservation(self.scenario, per_agent=True)
+        )
         if control == "velocity":
             self._control: WaypointControl | VelocityControl = VelocityControl(
-                self.scenario, strict=self.strict, dt=self.dt, substeps=self.substeps
+                self.scenario,
+                strict=self.strict,
+                dt=self.dt,
+                substeps=self.substeps,
+                track_progress=observation == "array",
             )
         else:
             self._control = WaypointControl(
@@ -162,7 +196,31 @@ class AutoTAMPParallelEnv(ParallelEnv):
         self.task: Task | None = None
         self.formula: Any = None
         self._window: Any = None
+        self._text_key: Any = None
+        self._text = ""
+        self._static: np.ndarray | None = None
         self._clear_episode()
+
+    @property
+    def max_steps(self) -> int:
+        """The most steps an episode can last with these settings (any instance or task).
+
+        Waypoints: ``max_attempts``. Velocity: the longest time allowed (the
+        scenario's horizon, or its instances' fixed time limits where every
+        instance has one) over ``step_dt``; a task with a shorter limit is
+        truncated earlier by the env itself.
+        """
+        if self.control == "waypoints":
+            return self.max_attempts
+        return max_velocity_steps(self.scenario, self.step_dt)
+
+    def _use_joint_observation(self) -> None:
+        """One observation for the whole team (the Gymnasium form): no per-robot index."""
+        if isinstance(self._observer, ArrayObservation):
+            self._observer = ArrayObservation(self.scenario, per_agent=False)
+            self._obs_spaces = {
+                a: copy.deepcopy(self._observer.space) for a in self.possible_agents
+            }
 
     # --- spaces ---------------------------------------------------------------
 
@@ -181,7 +239,7 @@ class AutoTAMPParallelEnv(ParallelEnv):
         self._trajectories: list[np.ndarray] | None = None
         self._outcome: Outcome | None = None
         self._t = 0.0
-        self._rho = 0.0
+        self._potential = 0.0
         self._done = False
 
     @property
@@ -251,9 +309,11 @@ class AutoTAMPParallelEnv(ParallelEnv):
         self.task, self.formula = task, formula
         self.agents = self.possible_agents[:]
         self._clear_episode()
+        if isinstance(self._observer, ArrayObservation):
+            self._static = self._observer.static_part(task)
         if isinstance(self._control, VelocityControl):
             self._control.start(task, self._new_world(), formula, inst.region_boxes())
-            self._rho = clip_robustness(self._control.robustness(), self.scenario.workspace)
+            self._potential = self._current_potential()
 
     def _new_world(self) -> World:
         inst = self.instance
@@ -326,47 +386,81 @@ class AutoTAMPParallelEnv(ParallelEnv):
         vel = ctl.read(self.possible_agents, by_index, rejected)
         ctl.advance(vel)
         self._t = ctl.t
-        rho = ctl.robustness()
-        outcome, terminated, truncated = ctl.judge(self.task, rho, general, rejected)
-        if terminated or truncated:
-            outcome = ctl.finish(outcome, self.formula, self.task)
-        current = clip_robustness(rho, self.scenario.workspace)
-        reward = robustness_change(self._rho, current)
-        self._rho = current
-        self._trajectories, self._outcome = outcome.trajectories, outcome
+        step = ctl.judge(self.task, general, rejected)
+        done = step.terminated or step.truncated
+        outcome = ctl.outcome(step, self.formula, self.task, final=done)
+        before, self._potential = self._potential, self._current_potential()
+        reward, terms = velocity_reward(
+            self.reward, before, self._potential, step.success, step.collided
+        )
+        self._outcome = outcome
+        if done:
+            self._trajectories = outcome.trajectories
         self._attempt = 1  # a velocity episode is one attempt
-        self._feedback_lines = self._feedback_text(outcome) if terminated or truncated else []
-        return self._finish_step(outcome, float(reward), terminated, truncated)
+        self._feedback_lines = self._feedback_text(outcome) if done else []
+        return self._finish_step(
+            outcome,
+            reward,
+            step.terminated,
+            step.truncated,
+            final=done,
+            terms=terms,
+            collided=step.collided,
+        )
+
+    def _current_potential(self) -> float:
+        ctl = self._control
+        margin = goal_margin(ctl.positions, self.task.goals, self.scenario.goal_tolerance)
+        return potential(ctl.rho, margin, self.scenario.workspace)
 
     def _finish_step(
-        self, outcome: Outcome, reward: float, terminated: bool, truncated: bool
+        self,
+        outcome: Outcome,
+        reward: float,
+        terminated: bool,
+        truncated: bool,
+        *,
+        final: bool = True,
+        terms: dict[str, float] | None = None,
+        collided: bool | None = None,
     ) -> tuple[dict, dict, dict, dict, dict]:
+        """Per-robot results. ``info`` always has fixed-shape entries; a step that ends an
+        attempt (``final``) adds the trajectory, plan, violations, failed task parts and
+        state sequence."""
         agents = self.agents[:]
         done = terminated or truncated
+        if collided is None:
+            collided = any("collided with" in v for vs in outcome.violations for v in vs)
+        terms = terms or {"shaping": 0.0, "success": reward, "collision": 0.0}
         infos = {}
         for i, a in enumerate(agents):
-            infos[a] = {
+            info: dict[str, Any] = {
                 "success": bool(outcome.success),
                 "robustness": float(outcome.robustness),
-                "violations": list(outcome.violations[i]),
-                "task_failures": list(outcome.task_failures),
-                "trajectory": outcome.trajectories[i].copy(),
-                "state_sequence": (
-                    [list(s) for s in outcome.state_sequences[i]] if outcome.state_sequences else []
-                ),
                 "attempt": self._attempt,
-                "plan": None if self._plans is None else self._plans[i].copy(),
+                "time": float(self._t),
+                "collided": bool(collided),
+                "reward_terms": dict(terms),
             }
+            if final:
+                info["violations"] = list(outcome.violations[i])
+                info["task_failures"] = list(outcome.task_failures)
+                info["trajectory"] = outcome.trajectories[i].copy()
+                info["state_sequence"] = (
+                    [list(s) for s in outcome.state_sequences[i]] if outcome.state_sequences else []
+                )
+                info["plan"] = None if self._plans is None else self._plans[i].copy()
+            infos[a] = info
         obs = self._observations()
         rewards = {a: reward for a in agents}
-        terms = {a: bool(terminated) for a in agents}
+        term_flags = {a: bool(terminated) for a in agents}
         truncs = {a: bool(truncated) for a in agents}
         if done:
             self._done = True
             self.agents = []
         if self.render_mode == "human":
             self.render()
-        return obs, rewards, terms, truncs, infos
+        return obs, rewards, term_flags, truncs, infos
 
     # --- feedback and observations -----------------------------------------------
 
@@ -386,24 +480,50 @@ class AutoTAMPParallelEnv(ParallelEnv):
             attempts_left=self.max_attempts - self._attempt if waypoints else 0,
         )
 
-    def _positions(self) -> np.ndarray:
+    @property
+    def positions(self) -> np.ndarray:
+        """Where the robots are now, ``(n, 2)`` (their starts in waypoints mode)."""
         if isinstance(self._control, VelocityControl) and self._control.world is not None:
-            return self._control.world.positions
+            return self._control.positions.copy()
         return np.array(self.task.starts, dtype=float)
 
-    def _observations(self) -> dict[str, dict[str, Any]]:
-        obs = self._observer.observe(self.task, self._positions(), self._t, self.observe_text())
+    def _observations(self) -> dict[str, Any]:
+        observer, task = self._observer, self.task
+        if isinstance(observer, DictObservation):
+            obs = observer.observe(task, self.positions, self._t, self.observe_text())
+        else:
+            ctl = self._control
+            velocity = isinstance(ctl, VelocityControl) and ctl.world is not None
+            n = self.scenario.n_agents
+            progress = ctl.progress.features() if velocity else None
+            if progress is None:
+                progress = np.zeros((n, feature_count(observer.dict_part.n_regions)))
+            horizon = self.scenario.plan_horizon(task)
+            obs = observer.observe(
+                self._static,
+                self.positions,
+                ctl.velocities() if velocity else np.zeros((n, 2)),
+                max(0.0, horizon - self._t) / self.scenario.horizon,
+                progress,
+                self.instance.vmax,
+            )
+            if len(obs) == 1:  # the joint observation, under every name
+                obs = obs * n
         return dict(zip(self.possible_agents, obs, strict=True))
 
     def observe_text(self) -> str:
         """The current text observation (what an LLM would be shown now)."""
-        return describe(
-            self.scenario,
-            self.task,
-            self.possible_agents,
-            max_waypoints=self.max_waypoints,
-            feedback=self._feedback_lines,
-        )
+        key = (self.task, tuple(self._feedback_lines))
+        if key != self._text_key:  # it changes only with the task and the feedback
+            self._text = describe(
+                self.scenario,
+                self.task,
+                self.possible_agents,
+                max_waypoints=self.max_waypoints,
+                feedback=self._feedback_lines,
+            )
+            self._text_key = key
+        return self._text
 
     # --- helpers for methods ----------------------------------------------------
 
@@ -430,7 +550,7 @@ class AutoTAMPParallelEnv(ParallelEnv):
         status = (
             None if self._outcome is None else ("success" if self._outcome.success else "failed")
         )
-        positions = self._positions()
+        positions = self.positions
         if trajectories is not None:  # show where the robots got to
             positions = np.array([tr[-1, :2] for tr in trajectories])
         frame = draw_frame(
@@ -478,26 +598,42 @@ class CheckedEnv(PassiveEnvChecker):
 
 
 class AutoTAMPEnv(gym.Env):
-    """A single-robot AutoTAMP scenario (HouseWorld1/2, ChipsChallenge) as a Gymnasium ``Env``.
+    """Any AutoTAMP scenario as a Gymnasium ``Env``, the robots centrally controlled.
 
-    Same observation, actions, rewards and termination as
-    :class:`AutoTAMPParallelEnv` for its one agent, ``agent_0``; ``info`` is that
-    agent's info. Keyword arguments are the parallel env's.
+    Same scenario, keywords, rewards and termination as
+    :class:`AutoTAMPParallelEnv`. With one robot the action and observation are
+    ``agent_0``'s. With several, the action is the joint command: ``Box(-vmax,
+    vmax, (n, 2))`` for velocities, a ``Tuple`` of one plan per robot for
+    waypoints; the observation is the team's (``observation="array"``: one
+    vector without a robot index; ``"dict"``: ``agent_0``'s, which shows every
+    robot), the reward the team reward.
+
+    ``info`` holds fixed-shape entries at every step (``success``,
+    ``robustness``, ``attempt``, ``time``, ``collided``, ``reward_terms``), so
+    vector envs can stack it; a step that ends an attempt adds ``violations``
+    (a list of strings, each naming its robot when there are several),
+    ``task_failures``, and ``trajectories``, ``plans``, ``state_sequences``
+    (tuples, one item per robot).
     """
 
     metadata = AutoTAMPParallelEnv.metadata
 
     def __init__(self, scenario: str | Scenario, **kwargs: Any) -> None:
         core = AutoTAMPParallelEnv(scenario, **kwargs)
-        if core.scenario.n_agents != 1:
-            raise ValueError(
-                f"{core.scenario.name} has {core.scenario.n_agents} robots: use "
-                f"autotamp_envs.parallel_env({core.scenario.name!r})"
-            )
+        core._use_joint_observation()
         self.core = core
-        self.agent = core.possible_agents[0]
-        self.observation_space = core.observation_space(self.agent)
-        self.action_space = core.action_space(self.agent)
+        self.agents = core.possible_agents
+        n = len(self.agents)
+        self.observation_space = core.observation_space(self.agents[0])
+        single = core.action_space(self.agents[0])
+        if n == 1:
+            self.action_space = single
+        elif isinstance(single, spaces.Box):
+            self.action_space = spaces.Box(
+                float(single.low[0]), float(single.high[0]), shape=(n, 2), dtype=np.float32
+            )
+        else:
+            self.action_space = spaces.Tuple([core.action_space(a) for a in self.agents])
         self.render_mode = core.render_mode
 
     @property
@@ -508,17 +644,55 @@ class AutoTAMPEnv(gym.Env):
     def task(self) -> Task | None:
         return self.core.task
 
+    @property
+    def max_steps(self) -> int:
+        return self.core.max_steps
+
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[dict[str, Any], dict[str, Any]]:
+    ) -> tuple[Any, dict[str, Any]]:
         super().reset(seed=seed)
         obs, infos = self.core.reset_with(self.np_random, options)
-        return obs[self.agent], infos[self.agent]
+        return obs[self.agents[0]], dict(infos[self.agents[0]])
 
-    def step(self, action: Any) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
-        obs, rewards, terms, truncs, infos = self.core.step({self.agent: action})
-        a = self.agent
-        return obs[a], float(rewards[a]), terms[a], truncs[a], infos[a]
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        if len(self.agents) == 1:
+            joint = {self.agents[0]: action}
+        else:
+            try:
+                parts = list(action)
+            except TypeError:
+                parts = []
+            if len(parts) != len(self.agents):
+                raise ValueError(
+                    f"the joint action has one entry per robot ({len(self.agents)}), "
+                    f"got {type(action).__name__} {np.shape(action) if parts else action!r}"
+                )
+            joint = dict(zip(self.agents, parts, strict=True))
+        obs, rewards, terms, truncs, infos = self.core.step(joint)
+        first = self.agents[0]
+        return (
+            obs[first],
+            float(rewards[first]),
+            terms[first],
+            truncs[first],
+            self._team_info(infos),
+        )
+
+    def _team_info(self, infos: dict[str, dict[str, Any]]) -> dict[str, Any]:
+        first = infos[self.agents[0]]
+        out = {k: first[k] for k in ("success", "robustness", "attempt", "time", "reward_terms")}
+        out["collided"] = any(i["collided"] for i in infos.values())
+        if "trajectory" in first:
+            many = len(self.agents) > 1
+            out["violations"] = [
+                f"{a} {v}" if many else v for a, i in infos.items() for v in i["violations"]
+            ]
+            out["task_failures"] = list(first["task_failures"])
+            out["trajectories"] = tuple(i["trajectory"] for i in infos.values())
+            out["plans"] = tuple(i["plan"] for i in infos.values())
+            out["state_sequences"] = tuple(i["state_sequence"] for i in infos.values())
+        return out
 
     def render(self) -> np.ndarray | None:
         return self.core.render()

@@ -3,7 +3,13 @@
 ``observation="dict"`` (the default): the ``"text"`` an LLM reads (see
 :mod:`autotamp_envs.text`) and numeric parts for learned agents, the same
 for every robot except ``"agent"``, its index. Positions, goals and boxes are
-in metres, clipped to the workspace widened by 1 m.
+in metres, clipped to the workspace widened by 1 m. Without the text
+(``gymnasium.wrappers.FilterObservation``) it flattens to a short vector.
+
+``observation="array"``: one flat ``float32`` vector, no text, for RL
+libraries (:class:`ArrayObservation` lists its layout). Coordinates are
+scaled so the workspace spans [-1, 1], speeds by vmax, times by the horizon;
+it carries the task progress of :mod:`autotamp_envs.progress`.
 """
 
 from __future__ import annotations
@@ -13,8 +19,11 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
+from autotamp_envs.progress import feature_count
 from autotamp_envs.scenario import Scenario, Task
 from autotamp_envs.text import CHARSET, MAX_TEXT_LENGTH
+
+OBSERVATIONS = ("dict", "array")
 
 
 class DictObservation:
@@ -88,3 +97,87 @@ class DictObservation:
             }
             for i in range(self.scenario.n_agents)
         ]
+
+
+class ArrayObservation:
+    """A flat ``float32`` vector; the parts in order, ``n`` robots, ``R`` regions, ``O`` obstacles:
+
+    positions ``(n, 2)``, velocities ``(n, 2)``, time left ``(1,)``, goal points
+    ``(n, 2)`` and their mask ``(n,)``, region boxes ``(R, 4)`` and mask ``(R,)``,
+    obstacle boxes ``(O, 4)`` and mask ``(O,)``, task progress ``(n, P)``
+    (:func:`autotamp_envs.progress.feature_count`), and, for a robot's own
+    observation in the parallel env (``per_agent``), its one-hot index ``(n,)``.
+    Padding (instances with fewer regions or obstacles) is zero with mask 0.
+    """
+
+    def __init__(self, scenario: Scenario, *, per_agent: bool) -> None:
+        self.scenario = scenario
+        self.per_agent = per_agent
+        self.dict_part = DictObservation(scenario)
+        x0, x1, y0, y1 = scenario.workspace
+        self.center = np.array([(x0 + x1) / 2, (y0 + y1) / 2])
+        self.scale = max(x1 - x0, y1 - y0) / 2
+        n, r, o = scenario.n_agents, self.dict_part.n_regions, self.dict_part.n_obstacles
+        self.size = (
+            4 * n + 1 + 3 * n + 5 * r + 5 * o + n * feature_count(r) + (n if per_agent else 0)
+        )
+        self.space = spaces.Box(-2.0, 2.0, shape=(self.size,), dtype=np.float32)
+        self._static: dict[int, np.ndarray] = {}
+
+    def _points(self, p: np.ndarray) -> np.ndarray:
+        return (np.asarray(p, dtype=float) - self.center) / self.scale
+
+    def _boxes(self, boxes: list[Any], k: int) -> np.ndarray:
+        out = np.zeros((k, 5))
+        for j, b in enumerate(boxes):
+            out[j, :4] = (
+                (b[0] - self.center[0]) / self.scale,
+                (b[1] - self.center[0]) / self.scale,
+                (b[2] - self.center[1]) / self.scale,
+                (b[3] - self.center[1]) / self.scale,
+            )
+            out[j, 4] = 1.0
+        return out
+
+    def static_part(self, task: Task) -> np.ndarray:
+        """Goals, regions and obstacles: fixed over an episode."""
+        inst = self.scenario.instances[task.instance]
+        goals, mask = self.dict_part.goals(task)
+        regions = self._boxes([r.box for r in inst.regions], self.dict_part.n_regions)
+        obstacles = self._boxes([o.box for o in inst.obstacles], self.dict_part.n_obstacles)
+        return np.concatenate(
+            [
+                self._points(goals).ravel() * mask.repeat(2),
+                mask,
+                regions[:, :4].ravel(),
+                regions[:, 4],
+                obstacles[:, :4].ravel(),
+                obstacles[:, 4],
+            ]
+        )
+
+    def observe(
+        self,
+        static: np.ndarray,
+        positions: np.ndarray,
+        velocities: np.ndarray,
+        time_left: float,
+        progress: np.ndarray,
+        vmax: float,
+    ) -> list[np.ndarray]:
+        """One vector per robot with ``per_agent`` (each with its index), else the shared one."""
+        shared = np.concatenate(
+            [
+                self._points(positions).ravel(),
+                (np.asarray(velocities, dtype=float) / vmax).ravel(),
+                [time_left],
+                static,
+                progress.ravel(),
+            ]
+        )
+        np.clip(shared, -2.0, 2.0, out=shared)
+        if not self.per_agent:
+            return [shared.astype(np.float32)]
+        n = self.scenario.n_agents
+        eye = np.eye(n)
+        return [np.concatenate([shared, eye[i]]).astype(np.float32) for i in range(n)]

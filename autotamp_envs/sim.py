@@ -132,12 +132,42 @@ class World:
 
     def step(self, velocities: np.ndarray) -> None:
         """Advance one ``dt`` with the given ``(n, 2)`` velocity commands, capped at vmax."""
-        for i, (body, v) in enumerate(zip(self.bodies, velocities, strict=True)):
+        self._apply(self._capped(velocities))
+        # Contacts found during this step are stamped with its end time.
+        self.t += self.dt
+        self.space.step(self.dt)
+
+    def advance(self, velocities: np.ndarray, substeps: int) -> np.ndarray:
+        """``substeps`` steps of :meth:`step` with one command; positions after each, ``(k, n, 2)``.
+
+        The same motion as calling :meth:`step` ``substeps`` times; while no robot
+        touches anything the commands stay set, so a step is one pymunk call.
+        """
+        commands = self._capped(velocities)
+        out = np.empty((substeps, len(self.bodies), 2))
+        bodies = self.bodies
+        for k in range(substeps):
+            if k == 0 or any(self._touching) or any(self._steered):
+                self._apply(commands)
+            self.t += self.dt
+            self.space.step(self.dt)
+            out[k] = [b.position for b in bodies]
+        return out
+
+    def _capped(self, velocities: np.ndarray) -> list[tuple[float, float]]:
+        out = []
+        vmax = self.vmax
+        for v in velocities:
             vx, vy = float(v[0]), float(v[1])
             speed = math.hypot(vx, vy)
-            if speed > self.vmax:
-                vx, vy = vx * self.vmax / speed, vy * self.vmax / speed
-            self._commands[i] = (vx, vy)
+            if speed > vmax:
+                vx, vy = vx * vmax / speed, vy * vmax / speed
+            out.append((vx, vy))
+        return out
+
+    def _apply(self, commands: list[tuple[float, float]]) -> None:
+        for i, body in enumerate(self.bodies):
+            vx, vy = self._commands[i] = commands[i]
             if self._touching[i]:
                 # In contact: the command enters in pymunk's velocity phase, before the
                 # contact solver corrects it (set directly, it would push into the wall).
@@ -149,9 +179,6 @@ class World:
                     body.velocity_func = pymunk.Body.update_velocity
                     self._steered[i] = False
                 body.velocity = (vx, vy)  # no gravity, no damping: it stays the command
-        # Contacts found during this step are stamped with its end time.
-        self.t += self.dt
-        self.space.step(self.dt)
 
     def _velocity_func(self, i: int) -> object:
         def commanded(body: pymunk.Body, gravity: object, damping: float, dt: float) -> None:

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import math
+
 import gymnasium as gym
+import numpy as np
 import pettingzoo
 import pytest
 
@@ -24,8 +27,8 @@ def test_table_names_the_six_scenarios() -> None:
     assert set(SINGLE) <= set(ALL)
 
 
-@pytest.mark.parametrize("name", SINGLE)
-def test_gym_make_single_agent_ids(name: str) -> None:
+@pytest.mark.parametrize("name", ALL)
+def test_gym_make_every_id(name: str) -> None:
     env = gym.make(f"autotamp/{name}-v0")
     assert isinstance(env.unwrapped, AutoTAMPEnv)
     assert env.unwrapped.scenario.name == name
@@ -36,12 +39,38 @@ def test_gym_make_single_agent_ids(name: str) -> None:
     assert env2.unwrapped.scenario.name == name
 
 
+@pytest.mark.parametrize("name", ALL)
+def test_spec_steps_match_the_envs_own_truncation(name: str) -> None:
+    """The TimeLimit of the spec never cuts an episode the env would let run on."""
+    env = gym.make(f"autotamp/{name}-v0", control="velocity", observation="array")
+    core = env.unwrapped.core
+    assert env.spec.max_episode_steps == core.max_steps
+    env.reset(seed=0)
+    steps, done = 0, False
+    while not done:
+        _, _, terminated, truncated, _ = env.step(np.zeros(env.action_space.shape, np.float32))
+        steps += 1
+        done = terminated or truncated
+        assert steps <= core.max_steps
+    limit = core.scenario.plan_horizon(core.task)
+    assert truncated and steps == math.ceil(limit / core.step_dt - 1e-9)
+
+
 @pytest.mark.parametrize("name", MULTI)
-def test_multi_agent_scenarios_have_no_gym_id(name: str) -> None:
-    with pytest.raises(gym.error.Error):
-        gym.make(f"autotamp/{name}-v0")
-    with pytest.raises(ValueError, match="parallel_env"):
-        AutoTAMPEnv(name)
+def test_multi_robot_ids_are_centrally_controlled(name: str) -> None:
+    env = gym.make(f"autotamp/{name}-v0", control="velocity")
+    n = autotamp_envs.get_scenario(name).n_agents
+    assert env.action_space.shape == (n, 2)
+    env.reset(seed=0)
+    *_, info = env.step(np.zeros((n, 2), np.float32))
+    assert set(info) >= {"success", "robustness", "collided", "reward_terms"}
+    with pytest.raises(ValueError, match="one entry per robot"):
+        env.step(np.zeros((n - 1, 2), np.float32))
+    plans = gym.make(f"autotamp/{name}-v0")
+    assert len(plans.action_space) == n
+    plans.reset(seed=0)
+    *_, info = plans.step(plans.action_space.sample())
+    assert len(info["trajectories"]) == n and all("agent_" in v for v in info["violations"])
 
 
 @pytest.mark.parametrize("name", ALL)

@@ -45,7 +45,7 @@ def test_failed_reset_keeps_the_episode_in_progress() -> None:
         env.reset(options={"case": 1.5})
     assert env.task is task
     *_, infos = env.step({"agent_0": np.array([0.1, 0.0])})
-    assert infos["agent_0"]["trajectory"][-1, 2] == pytest.approx(2 * env.step_dt)
+    assert infos["agent_0"]["time"] == pytest.approx(2 * env.step_dt)
 
 
 @pytest.mark.parametrize("control", ["waypoints", "velocity"])
