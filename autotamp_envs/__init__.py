@@ -7,8 +7,8 @@
 Importing this package registers ``autotamp/<Name>-v0`` for all six with
 Gymnasium (the multi-robot ones centrally controlled: joint action, team
 reward) and with PettingZoo's registry (parallel and AEC forms). Gymnasium
-1.x has no plugin entry points, so the import is what registers; ``gym.make("autotamp_envs:autotamp/HouseWorld1-v0")`` imports it
-for you.
+1.x has no plugin entry points, so the import is what registers;
+``gym.make("autotamp_envs:autotamp/HouseWorld1-v0")`` imports it for you.
 """
 
 from __future__ import annotations

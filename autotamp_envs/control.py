@@ -24,6 +24,7 @@ from gymnasium import spaces
 from autotamp_envs.checker import (
     Outcome,
     check,
+    conjuncts,
     contact_violations,
     goal_violation,
     is_success,
@@ -157,7 +158,8 @@ class VelocityControl:
         self.rho = -np.inf
         self._buf = np.zeros((scenario.n_agents, 0, 3))
         self._len = 0
-        self._monitor: Any = None
+        self._monitors: list[Any] = []
+        self.parts: list[float] = []
 
     def start(
         self, task: Task, world: World, formula: Any, regions: dict[str, list[float]]
@@ -170,8 +172,12 @@ class VelocityControl:
         self._buf = np.zeros((n, cap, 3))
         self._buf[:, 0, :2] = task.starts
         self._len = 1
-        self._monitor = task_monitor(formula, regions, n, self.trajectories)
-        self.rho = float(self._monitor.update([self._buf[i, :1].copy() for i in range(n)]))
+        # One monitor per top-level part: the task's robustness is their min (an
+        # and-chain's), and the reward's potential their mean.
+        self._monitors = [
+            task_monitor(part, regions, n, self.trajectories) for part in conjuncts(formula)
+        ]
+        self._update([self._buf[i, :1] for i in range(n)])
         self.progress = None
         if self.track_progress:
             slots = max(len(i.regions) for i in self.scenario.instances)
@@ -232,9 +238,14 @@ class VelocityControl:
         block[:, :, 2] = times
         self._len = n0 + k
         self.t = round(self.t + self.step_dt, 9)
-        self.rho = float(self._monitor.update([block[i].copy() for i in range(len(block))]))
+        self._update([block[i] for i in range(len(block))])
         if self.progress is not None:
             self.progress.update(xy, times)
+
+    def _update(self, rows: list[np.ndarray]) -> None:
+        rows = [r.copy() for r in rows]
+        self.parts = [float(m.update(rows)) for m in self._monitors]
+        self.rho = min(self.parts)
 
     def judge(self, task: Task, general: list[str], rejected: dict[int, str]) -> VelocityStep:
         """The checker's rules on the episode so far: contacts end it, success needs the goals."""

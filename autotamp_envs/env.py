@@ -274,9 +274,16 @@ class AutoTAMPParallelEnv(ParallelEnv):
                 idx = int(rng.integers(len(self.scenario.instances)))
             task = self.scenario.default_task(idx, rng)
         self._start(task)
+        # The fixed-shape entries of every step's info, so vector envs see the same keys.
+        rho = self._control.rho if isinstance(self._control, VelocityControl) else -math.inf
         infos = {
             a: {
+                "success": False,
+                "robustness": float(rho),
                 "attempt": 0,
+                "time": 0.0,
+                "collided": False,
+                "reward_terms": {"shaping": 0.0, "success": 0.0, "collision": 0.0},
                 "instance": self.instance.name,
                 "case": task.case,
                 "time_limit": task.time_limit,
@@ -411,7 +418,7 @@ class AutoTAMPParallelEnv(ParallelEnv):
     def _current_potential(self) -> float:
         ctl = self._control
         margin = goal_margin(ctl.positions, self.task.goals, self.scenario.goal_tolerance)
-        return potential(ctl.rho, margin, self.scenario.workspace)
+        return potential(ctl.parts, margin, self.scenario.workspace)
 
     def _finish_step(
         self,
@@ -479,6 +486,17 @@ class AutoTAMPParallelEnv(ParallelEnv):
             full=self.feedback == "full",
             attempts_left=self.max_attempts - self._attempt if waypoints else 0,
         )
+
+    def trajectories(self) -> list[np.ndarray]:
+        """The episode's executed trajectory so far, one ``(N, 3)`` array per robot (copies).
+
+        Velocity mode: every sample up to now; waypoints: the last attempt's.
+        """
+        if isinstance(self._control, VelocityControl) and self._control.world is not None:
+            return [tr.copy() for tr in self._control.trajectories()]
+        if self._trajectories is not None:
+            return [tr.copy() for tr in self._trajectories]
+        return [np.array([[x, y, 0.0]]) for x, y in self.task.starts]
 
     @property
     def positions(self) -> np.ndarray:

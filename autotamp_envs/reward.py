@@ -11,15 +11,19 @@ on success and 0 otherwise (``reward="sparse"``, the only kind there).
       r = SHAPING * (potential_after - potential_before)
           + SUCCESS_BONUS * [the step succeeded] - COLLISION_PENALTY * [it collided]
 
-  The :func:`potential` is the task's online robustness on the trajectory so
-  far, plus, where the task has goal points, the goal margin (tolerance minus
-  distance to the goal, the worst robot's), each clipped to plus or minus the
-  workspace diagonal and divided by it, so each term lies in [-1, 1] and the
-  shaping of a whole episode in [-2, 2]. The shaping telescopes (undiscounted,
-  it sums to the potential at the end minus the one at the start), so it
-  changes no optimal policy; the bonus (1) makes finishing the task, the goal
-  point included, worth more than any shaping, and the penalty (1) makes a
-  collision, which ends the episode, worse than standing still (return 0).
+  The :func:`potential` is the mean, over the task's top-level parts (the
+  operands of its outermost and-chain), of each part's online robustness on
+  the trajectory so far, plus, where the task has goal points, the goal margin
+  (tolerance minus distance to the goal, the worst robot's); each robustness
+  is clipped to plus or minus the workspace diagonal and divided by it, so
+  each term lies in [-1, 1] and the shaping of a whole episode in [-2, 2]. The
+  mean, not the min that decides success, so that finishing one part of a
+  task counts even while another (coming home, say) gets worse for a while.
+  The shaping telescopes (undiscounted, it sums to the potential at the end
+  minus the one at the start), so it changes no optimal policy. The bonus (1)
+  pays on the step the task is done, the goal point included, so the last
+  part of a task is always rewarded; the penalty (1) makes a collision, which
+  ends the episode, worse than standing still (whose return is 0).
 * ``reward="sparse"``: 1 on the step that succeeds, else 0.
 
 The terms of each step are in ``info["reward_terms"]``.
@@ -72,10 +76,11 @@ def goal_margin(
     )
 
 
-def potential(rho: float, margin: float | None, workspace: Box) -> float:
-    """The shaping potential: scaled task robustness plus scaled goal margin (see above)."""
+def potential(parts: Sequence[float], margin: float | None, workspace: Box) -> float:
+    """The shaping potential: mean scaled robustness of the task's parts plus scaled goal
+    margin (see above)."""
     diag = _diagonal(workspace)
-    out = clip_robustness(rho, workspace) / diag
+    out = sum(clip_robustness(r, workspace) for r in parts) / (len(parts) * diag)
     if margin is not None:
         out += clip_robustness(margin, workspace) / diag
     return out

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import autotamp_envs
+from autotamp_envs.checker import conjuncts
 from autotamp_envs.reward import goal_margin, potential
 from autotamp_envs.sim import reference_position
 from planners.stl.robustness import robustness
@@ -42,16 +43,18 @@ def test_following_the_reference_succeeds_and_shaping_telescopes(
     tol, ws = env.scenario.goal_tolerance, env.scenario.workspace
 
     def phi(trajectories) -> float:
-        rho = robustness(env.formula, trajectories, regions)
+        parts = [robustness(p, trajectories, regions) for p in conjuncts(env.formula)]
         ends = np.array([tr[-1, :2] for tr in trajectories])
-        return potential(rho, goal_margin(ends, env.task.goals, tol), ws)
+        return potential(parts, goal_margin(ends, env.task.goals, tol), ws)
 
     shaping = 0.0
-    for _, rewards, terms, truncs, infos in follow(env, plans):
-        info = infos["agent_0"]
-        terms_ = info["reward_terms"]
-        assert rewards["agent_0"] == pytest.approx(sum(terms_.values()))
-        shaping += terms_["shaping"]
+    for step in follow(env, plans):
+        rewards, infos = step[1], step[4]
+        parts = infos["agent_0"]["reward_terms"]
+        assert rewards["agent_0"] == pytest.approx(sum(parts.values()))
+        shaping += parts["shaping"]
+    _, _, terms, truncs, infos = step
+    info = infos["agent_0"]
     assert info["success"] and all(terms.values()) and not any(truncs.values())
     assert info["violations"] == [] and info["state_sequence"]
     assert info["reward_terms"]["success"] == 1.0

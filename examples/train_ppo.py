@@ -1,0 +1,201 @@
+"""Train PPO (stable-baselines3) on an AutoTAMP scenario: velocity control, array observation.
+
+HouseWorld1's default task (visit the MasterBedroom, then the RestRoom, end at
+the goal point; start and goal drawn per episode) for one robot, or Wall's four
+robots centrally through its gym id (one policy, joint action, team reward).
+Each seed writes ``<out>/<scenario>-seed<k>.csv`` (one row per finished
+episode: steps so far, return, success) and a final evaluation of the
+deterministic policy; ``--plot`` draws the learning curves of every seed found
+in ``--out`` as PNG (success rate and return against steps).
+
+    pip install -e ".[rl]"
+    python examples/train_ppo.py --scenario HouseWorld1 --steps 60000 --seeds 0 1 2
+    python examples/train_ppo.py --scenario HouseWorld1 --plot docs/img
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import autotamp_envs
+
+ENV_KWARGS = {"control": "velocity", "observation": "array", "reward": "robustness"}
+
+
+def make_env(scenario: str) -> gym.Env:
+    return gym.make(autotamp_envs.env_id(scenario), **ENV_KWARGS)
+
+
+class EpisodeLog:
+    """An SB3 callback writing one CSV row per finished episode (return, success)."""
+
+    def __new__(cls, path: Path) -> Any:
+        from stable_baselines3.common.callbacks import BaseCallback
+
+        class _Log(BaseCallback):
+            def _on_training_start(self) -> None:
+                self.file = path.open("w", newline="")
+                self.writer = csv.writer(self.file)
+                self.writer.writerow(["steps", "return", "success", "length"])
+                self.returns = np.zeros(self.training_env.num_envs)
+                self.lengths = np.zeros(self.training_env.num_envs, dtype=int)
+
+            def _on_step(self) -> bool:
+                self.returns += self.locals["rewards"]
+                self.lengths += 1
+                for i, done in enumerate(self.locals["dones"]):
+                    if done:
+                        info = self.locals["infos"][i]
+                        self.writer.writerow(
+                            [
+                                self.num_timesteps,
+                                f"{self.returns[i]:.4f}",
+                                int(bool(info.get("success", False))),
+                                int(self.lengths[i]),
+                            ]
+                        )
+                        self.returns[i], self.lengths[i] = 0.0, 0
+                return True
+
+            def _on_training_end(self) -> None:
+                self.file.close()
+
+        return _Log()
+
+
+def evaluate(model: Any, scenario: str, episodes: int, seed: int) -> dict[str, float]:
+    """Success rate and mean return of the deterministic policy on fresh episodes."""
+    env = make_env(scenario)
+    wins, returns = 0, []
+    for k in range(episodes):
+        obs, _ = env.reset(seed=10_000 + seed * 1_000 + k)
+        total, done, info = 0.0, False, {}
+        while not done:
+            action, _ = model.predict(obs, deterministic=True)
+            obs, reward, terminated, truncated, info = env.step(action)
+            total += float(reward)
+            done = terminated or truncated
+        wins += bool(info.get("success"))
+        returns.append(total)
+    return {"success_rate": wins / episodes, "mean_return": float(np.mean(returns))}
+
+
+def train(
+    scenario: str,
+    steps: int,
+    seed: int,
+    out: Path,
+    *,
+    n_envs: int = 4,
+    n_steps: int = 512,
+    eval_episodes: int = 20,
+) -> dict[str, Any]:
+    """Train one seed; the CSV log, the evaluation and the timings go under ``out``."""
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.env_util import make_vec_env
+
+    torch.set_num_threads(1)
+    out.mkdir(parents=True, exist_ok=True)
+    venv = make_vec_env(lambda: make_env(scenario), n_envs=n_envs, seed=seed)
+    model = PPO(
+        "MlpPolicy",
+        venv,
+        n_steps=n_steps,
+        batch_size=256,
+        n_epochs=10,
+        learning_rate=3e-4,
+        gamma=0.99,
+        policy_kwargs={"net_arch": [128, 128]},
+        seed=seed,
+        device="cpu",
+        verbose=0,
+    )
+    start = time.perf_counter()
+    model.learn(steps, callback=EpisodeLog(out / f"{scenario}-seed{seed}.csv"))
+    seconds = time.perf_counter() - start
+    result = {
+        "scenario": scenario,
+        "seed": seed,
+        "steps": steps,
+        "train_s": round(seconds, 1),
+        **evaluate(model, scenario, eval_episodes, seed),
+    }
+    (out / f"{scenario}-seed{seed}.json").write_text(json.dumps(result) + "\n")
+    return result
+
+
+def plot(scenario: str, runs: Path, img: Path, window: int = 50) -> Path:
+    """Success rate and return against steps, one line per seed, as one PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    logs = sorted(runs.glob(f"{scenario}-seed*.csv"))
+    if not logs:
+        raise SystemExit(f"no {scenario}-seed*.csv in {runs}: train first")
+    fig, (left, right) = plt.subplots(1, 2, figsize=(10, 3.6))
+    for log in logs:
+        rows = np.loadtxt(log, delimiter=",", skiprows=1, ndmin=2)
+        if len(rows) == 0:
+            continue
+        steps, ret, win = rows[:, 0], rows[:, 1], rows[:, 2]
+        k = min(window, len(rows))
+        kernel = np.ones(k) / k
+        label = log.stem.split("-")[-1]
+        left.plot(steps[k - 1 :], np.convolve(win, kernel, "valid"), label=label)
+        right.plot(steps[k - 1 :], np.convolve(ret, kernel, "valid"), label=label)
+    left.set(xlabel="environment steps", ylabel=f"success rate (last {window} episodes)")
+    right.set(xlabel="environment steps", ylabel=f"episode return (mean of last {window})")
+    left.set_ylim(-0.02, 1.02)
+    for ax in (left, right):
+        ax.grid(alpha=0.3)
+        ax.legend()
+    fig.suptitle(f"PPO on autotamp/{scenario}-v0 (velocity control, array observation)")
+    fig.tight_layout()
+    img.mkdir(parents=True, exist_ok=True)
+    path = img / f"ppo-{scenario}.png"
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenario", default="HouseWorld1", choices=list(autotamp_envs.SCENARIOS))
+    parser.add_argument("--steps", type=int, default=60_000, help="environment steps per seed")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--n-envs", type=int, default=4)
+    parser.add_argument("--n-steps", type=int, default=512, help="PPO rollout per env")
+    parser.add_argument("--eval-episodes", type=int, default=20)
+    parser.add_argument("--out", type=Path, default=Path("runs/ppo"))
+    parser.add_argument("--plot", type=Path, help="draw the curves of --out into this folder")
+    args = parser.parse_args(argv)
+    if args.plot is not None:
+        print(plot(args.scenario, args.out, args.plot))
+        return 0
+    for seed in args.seeds:
+        result = train(
+            args.scenario,
+            args.steps,
+            seed,
+            args.out,
+            n_envs=args.n_envs,
+            n_steps=args.n_steps,
+            eval_episodes=args.eval_episodes,
+        )
+        print(json.dumps(result))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
