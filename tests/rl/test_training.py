@@ -1,0 +1,52 @@
+"""Training end to end, for the plumbing (a few thousand steps; no success figure here)."""
+
+from __future__ import annotations
+
+import csv
+import importlib.util
+import json
+import os
+from pathlib import Path
+
+import pytest
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+# A private local Ray needs no token; Ray reads this when it is imported.
+os.environ.setdefault("RAY_AUTH_MODE", "disabled")
+
+
+def _load(name: str):
+    spec = importlib.util.spec_from_file_location(name, EXAMPLES / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("scenario", ["HouseWorld1", "Wall"])
+def test_ppo_trains_logs_evaluates_and_plots(scenario: str, tmp_path, capsys) -> None:
+    pytest.importorskip("stable_baselines3")
+    train = _load("train_ppo")
+    args = ["--scenario", scenario, "--steps", "2048", "--seeds", "0", "--n-envs", "2"]
+    args += ["--n-steps", "256", "--eval-episodes", "2", "--out", str(tmp_path)]
+    assert train.main(args) == 0
+    result = json.loads(capsys.readouterr().out.splitlines()[-1])
+    assert result["scenario"] == scenario and 0.0 <= result["success_rate"] <= 1.0
+    with (tmp_path / f"{scenario}-seed0.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert rows and int(rows[-1]["steps"]) <= 2048 + 2 * 256
+    assert all(r["success"] in ("0", "1") for r in rows)
+    pytest.importorskip("matplotlib")
+    assert (
+        train.main(["--scenario", scenario, "--out", str(tmp_path), "--plot", str(tmp_path)]) == 0
+    )
+    assert (tmp_path / f"ppo-{scenario}.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_rllib_one_iteration_with_two_env_runners(capsys) -> None:
+    pytest.importorskip("ray.rllib")
+    pytest.importorskip("torch")
+    rllib = _load("train_rllib")
+    args = ["--scenario", "Wall", "--iterations", "1", "--env-runners", "2", "--rollout", "100"]
+    assert rllib.main(args) == 0
+    line = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert line["iteration"] == 1 and line["env_steps"] >= 200
