@@ -66,7 +66,7 @@ def window_signature(formula: Formula, times: np.ndarray) -> bytes:
     window of the formula give the same expression, so they share one build
     (always the case for formulas whose operators have no interval).
     """
-    from planners.stl.robustness import _window
+    from planners.stl.signals import window_bounds
 
     intervals = sorted(
         {n.interval for n in formula.walk() if hasattr(n, "interval")},
@@ -76,7 +76,7 @@ def window_signature(formula: Formula, times: np.ndarray) -> bytes:
     for iv in intervals:
         if iv.start == 0.0 and math.isinf(iv.end):
             continue
-        lo, hi = _window(np.asarray(times, dtype=float), iv)
+        lo, hi = window_bounds(np.asarray(times, dtype=float), iv)
         parts += [lo.astype(np.int32).tobytes(), hi.astype(np.int32).tobytes()]
     return b"".join(parts)
 

@@ -4,16 +4,48 @@
 >>> f = parse("F[0,10] enter(Kitchen) & G !enter(LivingRoom)")
 >>> to_preorder(f)
 ['and', 'finally [0,10]', 'enter(Kitchen)', 'globally', 'negation', 'enter(LivingRoom)']
+
+The public API is listed below; the input checks and window helpers the
+evaluators share are in :mod:`planners.stl.signals`.
 """
 
-from planners.stl.formula import *  # noqa: F403
-from planners.stl.formula import __all__ as _formula_all
-from planners.stl.parser import *  # noqa: F403
-from planners.stl.parser import __all__ as _parser_all
+from planners.stl.formula import (
+    ALWAYS,
+    INF,
+    And,
+    EachAgent,
+    Enter,
+    Equiv,
+    F,
+    Finally,
+    Formula,
+    G,
+    Globally,
+    Implies,
+    Interval,
+    Not,
+    NotEnter,
+    Or,
+    Prop,
+    U,
+    Until,
+    conjuncts,
+    format_number,
+    substitute,
+)
+from planners.stl.online import OnlineMonitor
+from planners.stl.parser import (
+    MAX_DEPTH,
+    Problem,
+    STLSyntaxError,
+    as_formula,
+    check_syntax,
+    parse,
+    parse_preorder,
+)
 from planners.stl.printer import to_infix, to_preorder
 from planners.stl.robustness import (
     DEFAULT_SHARPNESS,
-    UnknownRegionError,
     robustness,
     robustness_of_parts,
     robustness_signal,
@@ -21,14 +53,43 @@ from planners.stl.robustness import (
     smooth_robustness,
     smooth_robustness_signal,
 )
+from planners.stl.signals import TIME_TOL, UnknownRegionError
 from planners.stl.states import state_sequence
 
 __all__ = [
-    *_formula_all,
-    *_parser_all,
+    "ALWAYS",
     "DEFAULT_SHARPNESS",
+    "INF",
+    "MAX_DEPTH",
+    "TIME_TOL",
+    "And",
+    "EachAgent",
+    "Enter",
+    "Equiv",
+    "F",
+    "Finally",
+    "Formula",
+    "G",
+    "Globally",
+    "Implies",
+    "Interval",
+    "Not",
+    "NotEnter",
+    "OnlineMonitor",
+    "Or",
+    "Problem",
+    "Prop",
+    "STLSyntaxError",
+    "U",
     "UnknownRegionError",
-    "casadi_robustness",  # noqa: F405 (provided lazily by __getattr__)
+    "Until",
+    "as_formula",
+    "casadi_robustness",  # provided lazily by __getattr__
+    "check_syntax",
+    "conjuncts",
+    "format_number",
+    "parse",
+    "parse_preorder",
     "robustness",
     "robustness_of_parts",
     "robustness_signal",
@@ -36,6 +97,7 @@ __all__ = [
     "smooth_robustness",
     "smooth_robustness_signal",
     "state_sequence",
+    "substitute",
     "to_infix",
     "to_preorder",
 ]

@@ -83,10 +83,18 @@ class Formula:
         return Implies(self, other)
 
     def walk(self) -> Iterator[Formula]:
-        """Every node of the tree, parents before children (iterative: safe on deep trees)."""
+        """Every distinct node once, parents before children where the tree allows.
+
+        Iterative and by identity, so deep trees and shared subtrees (a formula
+        built as ``f = f & f``) cost their distinct nodes, not their paths.
+        """
+        seen: set[int] = set()
         stack: list[Formula] = [self]
         while stack:
             node = stack.pop()
+            if id(node) in seen:
+                continue
+            seen.add(id(node))
             yield node
             stack.extend(reversed(node.children()))
 
@@ -107,8 +115,7 @@ class Formula:
     def depth(self) -> int:
         """Height of the tree (a predicate has depth 1)."""
         heights: dict[int, int] = {}
-        order = list(self.walk())
-        for node in reversed(order):
+        for node in postorder(self):
             kids = node.children()
             heights[id(node)] = 1 + max((heights[id(c)] for c in kids), default=0)
         return heights[id(self)]
@@ -253,6 +260,81 @@ class Until(Formula):
         return f"Until({self.left!r}, {self.right!r}{extra})"
 
 
+# --- structure shared by the evaluators ------------------------------------------
+
+
+def postorder(root: Formula) -> list[Formula]:
+    """Distinct nodes, each after all of its children (iterative, by identity)."""
+    out: list[Formula] = []
+    done: set[int] = set()
+    stack: list[tuple[Formula, bool]] = [(root, False)]
+    while stack:
+        node, expanded = stack.pop()
+        if id(node) in done:
+            continue
+        if expanded:
+            done.add(id(node))
+            out.append(node)
+            continue
+        stack.append((node, True))
+        stack.extend((c, False) for c in reversed(node.children()) if id(c) not in done)
+    return out
+
+
+def chain_operands(node: Formula) -> list[tuple[Formula, int]]:
+    """Operands of an and-chain or or-chain, flattened: ``(operand, times it occurs)``.
+
+    Distinct operands (by identity) in left-to-right order of first occurrence,
+    with their multiplicity in the fully expanded chain, so ``f & f & g`` gives
+    ``[(f, 2), (g, 1)]`` and a chain that shares sub-chains costs its distinct
+    nodes, not its paths. Min and max ignore the counts; log-sum-exp needs them.
+    """
+    cls = type(node)
+    leaves: dict[int, Formula] = {}
+    chain: set[int] = set()
+    stack = [node]
+    while stack:
+        cur = stack.pop()
+        if type(cur) is not cls:
+            leaves.setdefault(id(cur), cur)
+        elif id(cur) not in chain:
+            chain.add(id(cur))
+            stack.extend((cur.right, cur.left))  # type: ignore[attr-defined]
+    counts = {id(node): 1}
+    leaf_counts = dict.fromkeys(leaves, 0)
+    inner = [n for n in postorder(node) if id(n) in chain and type(n) is cls]
+    for cur in reversed(inner):  # every chain node before its chain children
+        c = counts[id(cur)]
+        for kid in (cur.left, cur.right):  # type: ignore[attr-defined]
+            target = counts if type(kid) is cls else leaf_counts
+            target[id(kid)] = target.get(id(kid), 0) + c
+    return [(leaf, leaf_counts[key]) for key, leaf in leaves.items()]
+
+
+def conjuncts(formula: Formula, *, split_each_agent: bool = False) -> list[Formula]:
+    """The parts of a top-level and-chain, left to right (the formula itself if it is none).
+
+    With ``split_each_agent``, ``each_agent(a & b)`` also splits into
+    ``each_agent(a)`` and ``each_agent(b)`` (the same meaning: min commutes).
+    A part shared by identity is listed once.
+    """
+    out: list[Formula] = []
+    seen: set[int] = set()
+    stack = [formula]
+    while stack:
+        node = stack.pop()
+        if id(node) in seen:
+            continue
+        seen.add(id(node))
+        if isinstance(node, And):
+            stack.extend((node.right, node.left))
+        elif split_each_agent and isinstance(node, EachAgent) and isinstance(node.arg, And):
+            stack.extend((EachAgent(node.arg.right), EachAgent(node.arg.left)))
+        else:
+            out.append(node)
+    return out
+
+
 # --- convenience constructors -------------------------------------------------
 
 
@@ -321,6 +403,9 @@ __all__ = [
     "Prop",
     "U",
     "Until",
+    "chain_operands",
+    "conjuncts",
     "format_number",
+    "postorder",
     "substitute",
 ]

@@ -10,12 +10,12 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from planners.stl.robustness import (
+from planners.stl.signals import (
     RegionMap,
     TrajectoryLike,
-    _check_agent,
-    _check_box,
-    _split_agents,
+    check_box,
+    check_trajectory,
+    split_agents,
 )
 
 State = list[str | float]  # [label, time]: a list, so it prints and JSON-dumps as in the paper
@@ -45,18 +45,19 @@ def state_sequence(
       per agent) gives a list of sequences in the same order. Agents need not
       share a time grid here.
     """
-    items, many = _split_agents(trajectories)
+    items, many = split_agents(trajectories)
     if not isinstance(regions, Mapping):
         raise TypeError("regions must map names to [x_min, x_max, y_min, y_max]")
     names = list(regions)
-    boxes = np.array([_check_box(n, regions[n]) for n in names], dtype=float).reshape(-1, 4)
+    boxes = np.array([check_box(n, regions[n]) for n in names], dtype=float).reshape(-1, 4)
     colors = dict(colors or {})
     labels = [f"in({colors[n]} {n})" if colors.get(n) else f"in({n})" for n in names] + [
         f"in({outside})"
     ]
     # Stable order by area so argmax over "inside" picks the smallest, then the first listed.
     order = np.argsort((boxes[:, 1] - boxes[:, 0]) * (boxes[:, 3] - boxes[:, 2]), kind="stable")
-    sequences = [_one(_check_agent(a, i), boxes[order], order, labels) for i, a in enumerate(items)]
+    checked = [check_trajectory(a, i) for i, a in enumerate(items)]
+    sequences = [_one(arr, boxes[order], order, labels) for arr in checked]
     return sequences if many else sequences[0]
 
 

@@ -37,17 +37,17 @@ from planners.stl.formula import (
     Or,
     Prop,
     Until,
+    chain_operands,
 )
-from planners.stl.robustness import (
+from planners.stl.signals import (
     RegionMap,
-    _as_formula,
-    _boxes,
-    _check_formula,
-    _check_sharpness,
-    _check_times,
-    _operands,
-    _recursion_room,
-    _window,
+    check_formula,
+    check_sharpness,
+    check_times,
+    coerce_formula,
+    recursion_room,
+    region_boxes,
+    window_bounds,
 )
 
 Expr = ca.SX | ca.MX | ca.DM
@@ -103,21 +103,32 @@ class _Symbolic:
         self.suffixes: dict[tuple[int, int | None], dict[int, Value]] = {}
 
     # smooth max/min of a list of values (floats only for +-inf)
-    def smax(self, items: list[Value]) -> Value:
-        """``log(sum(exp(k v))) / k``: one vector scaling per call, not one per item."""
+    def smax(self, items: list[Value], counts: list[int] | None = None) -> Value:
+        """``log(sum(c exp(k v))) / k``: one vector scaling per call, not one per item.
+
+        ``counts`` (how often each item occurs in an and/or chain) only matter
+        to log-sum-exp; a ``+-inf`` item is absorbing or neutral whatever its count.
+        """
+        if counts is not None and any(c != 1 for c in counts):
+            weights = [c for v, c in zip(items, counts, strict=True) if not isinstance(v, float)]
+        else:
+            weights = None
         finite = _finite(items)
         if isinstance(finite, float):
             return finite
-        if len(finite) == 1:
+        if len(finite) == 1 and (weights is None or weights[0] == 1):
             return finite[0]
-        return ca.logsumexp(self.k * ca.vertcat(*finite)) / self.k
+        lifted = self.k * ca.vertcat(*finite)
+        if weights is not None:
+            lifted = lifted + ca.DM(np.log(np.asarray(weights, dtype=float)))
+        return ca.logsumexp(lifted) / self.k
 
-    def smin(self, items: list[Value]) -> Value:
-        return _neg(self.smax([_neg(v) for v in items]))
+    def smin(self, items: list[Value], counts: list[int] | None = None) -> Value:
+        return _neg(self.smax([_neg(v) for v in items], counts))
 
     def window(self, interval: Interval) -> tuple[np.ndarray, np.ndarray]:
         if interval not in self.windows:
-            self.windows[interval] = _window(self.times, interval)
+            self.windows[interval] = window_bounds(self.times, interval)
         return self.windows[interval]
 
     def value(self, node: Formula, j: int, bound: int | None) -> Value:
@@ -137,8 +148,10 @@ class _Symbolic:
         if isinstance(node, Not):
             return _neg(self.value(node.arg, j, bound))
         if isinstance(node, (And, Or)):
-            vals = [self.value(c, j, bound) for c in _operands(node)]
-            return self.smin(vals) if isinstance(node, And) else self.smax(vals)
+            parts = chain_operands(node)
+            vals = [self.value(c, j, bound) for c, _ in parts]
+            counts = [m for _, m in parts]
+            return self.smin(vals, counts) if isinstance(node, And) else self.smax(vals, counts)
         if isinstance(node, (Implies, Equiv)):
             a, b = self.value(node.left, j, bound), self.value(node.right, j, bound)
             first = self.smax([_neg(a), b])
@@ -244,7 +257,7 @@ def _sharpness(sharpness: Any, kind: type) -> Any:
                 f"a symbolic sharpness must be a scalar {kind.__name__} like the positions"
             )
         return sharpness
-    return _check_sharpness(sharpness)
+    return check_sharpness(sharpness)
 
 
 def casadi_robustness(
@@ -268,23 +281,23 @@ def casadi_robustness(
     (as a constant) only when the formula is trivially decided, e.g.
     ``F[5,6]`` on a 2 s horizon.
     """
-    formula = _as_formula(formula)
+    formula = coerce_formula(formula)
     pos = _as_positions(positions)
-    grid = _check_times(times)
+    grid = check_times(times)
     n = len(grid)
     for i, p in enumerate(pos):
         if p.shape != (n, 2):
             raise ValueError(
                 f"positions[{i}] has shape {p.shape}; expected ({n}, 2) to match {n} times"
             )
-    _check_formula(formula, len(pos))
-    boxes = _boxes(formula, regions)
+    check_formula(formula, len(pos))
+    boxes = region_boxes(formula, regions)
     k = _sharpness(sharpness, type(pos[0]))
     if isinstance(t_index, bool) or not isinstance(t_index, (int, np.integer)):
         raise TypeError(f"t_index must be an integer sample index, got {t_index!r}")
     if not 0 <= t_index < n:
         raise ValueError(f"t_index={t_index} is outside the {n} samples (0..{n - 1})")
-    with _recursion_room(formula):
+    with recursion_room(formula):
         out = _Symbolic(pos, grid, boxes, k).value(formula, int(t_index), None)
     kind = type(pos[0])
     return kind(out) if isinstance(out, float) else out

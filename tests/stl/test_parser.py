@@ -28,14 +28,13 @@ from planners.stl import (
     Until,
     as_formula,
     check_syntax,
-    describe_names,
     parse,
     parse_preorder,
-    split_preorder,
     substitute,
     to_infix,
     to_preorder,
 )
+from planners.stl.parser import describe_names, split_preorder
 from tests.stl.strategies import formulas
 
 a, b, c = Enter("a"), Enter("b"), Enter("c")
