@@ -30,6 +30,7 @@ from planners.stl.formula import (
     NotEnter,
     Or,
     Until,
+    conjuncts,
 )
 
 EACH = -1
@@ -85,23 +86,6 @@ class TaskReading:
                 continue
             out.add(r)
         return out
-
-
-def conjuncts(formula: Formula) -> list[Formula]:
-    """The top-level conjunction, with ``each_agent`` distributed over ``&``."""
-    out: list[Formula] = []
-    stack = [formula]
-    while stack:
-        node = stack.pop()
-        if isinstance(node, And):
-            stack.append(node.right)
-            stack.append(node.left)
-        elif isinstance(node, EachAgent) and isinstance(node.arg, And):
-            stack.append(EachAgent(node.arg.right))
-            stack.append(EachAgent(node.arg.left))
-        else:
-            out.append(node)
-    return out
 
 
 def _interval_end(node: Finally | Globally) -> float:
@@ -223,7 +207,7 @@ def read_task(formula: Formula, n_agents: int) -> TaskReading:
     reading = TaskReading(
         targets=targets, avoid=avoid, unlock=unlock, rearm=rearm, from_start=from_start
     )
-    reading.conjuncts = conjuncts(formula)
+    reading.conjuncts = conjuncts(formula, split_each_agent=True)
     return reading
 
 
@@ -233,7 +217,7 @@ def _armed_by(arm: frozenset | None, atoms: list) -> frozenset:
 
 def _note_final_visits(formula: Formula, after: dict[str, set[str]]) -> None:
     """For ``F (enter(x) & G !y & ...)``: once in x, y is kept out for good."""
-    parts = conjuncts(formula)
+    parts = conjuncts(formula, split_each_agent=True)
     here = [n.region for n in parts if isinstance(n, Enter)]
     kept_out = {
         a.region

@@ -204,14 +204,14 @@ def test_verify_reports_what_is_wrong() -> None:
 
 def test_conjunct_values_match_the_public_robustness() -> None:
     from planners.planning import seeding
-    from planners.planning.spec import conjuncts
+    from planners.stl import conjuncts
     from planners.stl.robustness import robustness
 
     f = parse("F enter(A) & G !enter(B) & (!enter(B) U enter(A)) & each_agent(F enter(A))")
     regions = {"A": [1.0, 2.0, 1.0, 2.0], "B": [3.0, 4.0, 0.0, 1.0]}
     t = np.linspace(0, 4, 50)
     traj = [np.column_stack([t * 0.5, t * 0.45, t]), np.column_stack([4 - t, 0.5 + 0 * t, t])]
-    parts = conjuncts(f)
+    parts = conjuncts(f, split_each_agent=True)
     fast = seeding.conjunct_values(f, parts, traj, regions)
     assert fast == [robustness(c, traj, regions) for c in parts]
 
