@@ -243,7 +243,7 @@ class VelocityControl:
             self.progress.update(xy, times)
 
     def _update(self, rows: list[np.ndarray]) -> None:
-        rows = [r.copy() for r in rows]
+        # Views of the buffer: rows already written are never changed.
         self.parts = [float(m.update(rows)) for m in self._monitors]
         self.rho = min(self.parts)
 

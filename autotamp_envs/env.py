@@ -198,7 +198,7 @@ class AutoTAMPParallelEnv(ParallelEnv):
         self._window: Any = None
         self._text_key: Any = None
         self._text = ""
-        self._static: np.ndarray | None = None
+        self._static: Any = None
         self._clear_episode()
 
     @property
@@ -316,8 +316,7 @@ class AutoTAMPParallelEnv(ParallelEnv):
         self.task, self.formula = task, formula
         self.agents = self.possible_agents[:]
         self._clear_episode()
-        if isinstance(self._observer, ArrayObservation):
-            self._static = self._observer.static_part(task)
+        self._static = self._observer.static_part(task)
         if isinstance(self._control, VelocityControl):
             self._control.start(task, self._new_world(), formula, inst.region_boxes())
             self._potential = self._current_potential()
@@ -508,7 +507,7 @@ class AutoTAMPParallelEnv(ParallelEnv):
     def _observations(self) -> dict[str, Any]:
         observer, task = self._observer, self.task
         if isinstance(observer, DictObservation):
-            obs = observer.observe(task, self.positions, self._t, self.observe_text())
+            obs = observer.observe(self._static, self.positions, self._t, self.observe_text())
         else:
             ctl = self._control
             velocity = isinstance(ctl, VelocityControl) and ctl.world is not None

@@ -69,34 +69,35 @@ class DictObservation:
                 goals[i], mask[i] = ((b[0] + b[1]) / 2, (b[2] + b[3]) / 2), 1
         return goals, mask
 
-    def observe(
-        self, task: Task, positions: np.ndarray, t: float, text: str
-    ) -> list[dict[str, Any]]:
-        """One observation per robot."""
+    def static_part(self, task: Task) -> dict[str, np.ndarray]:
+        """Goals, boxes and masks: fixed over an episode, computed once per task."""
         inst = self.scenario.instances[task.instance]
         goals, goal_mask = self.goals(task)
         regions = np.zeros((self.n_regions, 4), dtype=np.float32)
         regions[: len(inst.regions)] = [r.box for r in inst.regions]
         obstacles = np.zeros((self.n_obstacles, 4), dtype=np.float32)
         obstacles[: len(inst.obstacles)] = [o.box for o in inst.obstacles]
-        lo, hi = self.lo, self.hi
-        return [
-            {
-                "text": text,
-                "positions": np.clip(positions, lo, hi).astype(np.float32),
-                "goals": np.clip(goals, lo, hi).astype(np.float32),
-                "goal_mask": goal_mask.copy(),
-                "regions": regions.copy(),
-                "region_mask": (np.arange(self.n_regions) < len(inst.regions)).astype(np.int8),
-                "obstacles": obstacles.copy(),
-                "obstacle_mask": (np.arange(self.n_obstacles) < len(inst.obstacles)).astype(
-                    np.int8
-                ),
-                "time": np.array([min(t, self.scenario.horizon)], dtype=np.float32),
-                "agent": np.int64(i),
-            }
-            for i in range(self.scenario.n_agents)
-        ]
+        return {
+            "goals": np.clip(goals, self.lo, self.hi).astype(np.float32),
+            "goal_mask": goal_mask,
+            "regions": regions,
+            "region_mask": (np.arange(self.n_regions) < len(inst.regions)).astype(np.int8),
+            "obstacles": obstacles,
+            "obstacle_mask": (np.arange(self.n_obstacles) < len(inst.obstacles)).astype(np.int8),
+        }
+
+    def observe(
+        self, static: dict[str, np.ndarray], positions: np.ndarray, t: float, text: str
+    ) -> list[dict[str, Any]]:
+        """One observation per robot (fresh arrays: a caller may keep or change them)."""
+        pos = np.clip(positions, self.lo, self.hi).astype(np.float32)
+        time = np.array([min(t, self.scenario.horizon)], dtype=np.float32)
+        out = []
+        for i in range(self.scenario.n_agents):
+            obs: dict[str, Any] = {k: v.copy() for k, v in static.items()}
+            obs.update(text=text, positions=pos.copy(), time=time.copy(), agent=np.int64(i))
+            out.append(obs)
+        return out
 
 
 class ArrayObservation:
@@ -166,18 +167,18 @@ class ArrayObservation:
         vmax: float,
     ) -> list[np.ndarray]:
         """One vector per robot with ``per_agent`` (each with its index), else the shared one."""
-        shared = np.concatenate(
-            [
-                self._points(positions).ravel(),
-                (np.asarray(velocities, dtype=float) / vmax).ravel(),
-                [time_left],
-                static,
-                progress.ravel(),
-            ]
-        )
+        n = self.scenario.n_agents
+        shared = np.empty(self.size - (n if self.per_agent else 0))
+        shared[: 2 * n] = ((positions - self.center) / self.scale).ravel()
+        shared[2 * n : 4 * n] = (velocities / vmax).ravel()
+        shared[4 * n] = time_left
+        end = 4 * n + 1 + len(static)
+        shared[4 * n + 1 : end] = static
+        shared[end:] = progress.ravel()
         np.clip(shared, -2.0, 2.0, out=shared)
         if not self.per_agent:
             return [shared.astype(np.float32)]
-        n = self.scenario.n_agents
-        eye = np.eye(n)
-        return [np.concatenate([shared, eye[i]]).astype(np.float32) for i in range(n)]
+        out = np.zeros((n, self.size), dtype=np.float32)
+        out[:, : len(shared)] = shared
+        out[np.arange(n), len(shared) + np.arange(n)] = 1.0
+        return list(out)

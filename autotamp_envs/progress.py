@@ -138,6 +138,10 @@ class Progress:
         self.stay_start = np.zeros(shape)
         self.pending = np.full((n_agents, MAX_OBLIGATIONS), np.nan)  # since when (s), or nan
         self.t = 0.0
+        self._deadlines = np.ones(MAX_OBLIGATIONS)
+        self._deadlines[: len(self.obligations)] = [ob.deadline for ob in self.obligations]
+        self._split = len(self.boxes) * len(REGION_FEATURES)
+        self._out = np.zeros((n_agents, feature_count(len(self.boxes))))
 
     def _inside(self, xy: np.ndarray) -> np.ndarray:
         """``(k, n, 2)`` positions -> ``(k, n, regions)`` strictly-inside flags."""
@@ -183,23 +187,19 @@ class Progress:
     def features(self) -> np.ndarray:
         """``(n, regions * 5 + MAX_OBLIGATIONS * 2)`` float32: region then obligation features."""
         h, t = self.horizon, self.t
+        out = self._out
+        region = out[:, : self._split].reshape(self.n_agents, -1, len(REGION_FEATURES))
         seen = self.visited
-        region = np.stack(
-            [
-                self.inside,
-                seen,
-                np.where(seen, (t - self.first) / h, 0.0),
-                np.where(seen, (t - self.last) / h, 0.0),
-                np.where(self.inside, (t - self.stay_start) / h, 0.0),
-            ],
-            axis=-1,
-        ).reshape(self.n_agents, -1)
+        region[..., 0] = self.inside
+        region[..., 1] = seen
+        region[..., 2] = (t - self.first) / h * seen
+        region[..., 3] = (t - self.last) / h * seen
+        region[..., 4] = (t - self.stay_start) / h * self.inside
+        obl = out[:, self._split :].reshape(self.n_agents, MAX_OBLIGATIONS, 2)
         pend = ~np.isnan(self.pending)
-        deadlines = np.ones(MAX_OBLIGATIONS)
-        deadlines[: len(self.obligations)] = [ob.deadline for ob in self.obligations]
-        age = np.where(pend, np.minimum((t - np.nan_to_num(self.pending)) / deadlines, 2.0), 0.0)
-        obl = np.stack([age, pend], axis=-1).reshape(self.n_agents, -1)
-        return np.concatenate([region, obl], axis=1).astype(np.float32)
+        obl[..., 0] = np.minimum((t - np.where(pend, self.pending, t)) / self._deadlines, 2.0)
+        obl[..., 1] = pend
+        return out.astype(np.float32)
 
 
 def feature_count(n_regions: int) -> int:

@@ -140,19 +140,40 @@ class World:
     def advance(self, velocities: np.ndarray, substeps: int) -> np.ndarray:
         """``substeps`` steps of :meth:`step` with one command; positions after each, ``(k, n, 2)``.
 
-        The same motion as calling :meth:`step` ``substeps`` times; while no robot
-        touches anything the commands stay set, so a step is one pymunk call.
+        The same motion as calling :meth:`step` ``substeps`` times. While no
+        robot touches anything the commands stay set, so a step is one pymunk
+        call, and if nothing began touching either, every robot moved in a
+        straight line at its command: the positions in between are read off
+        that line instead of from each body.
         """
         commands = self._capped(velocities)
-        out = np.empty((substeps, len(self.bodies), 2))
-        bodies = self.bodies
+        bodies, space, dt = self.bodies, self.space, self.dt
+        free = not (any(self._touching) or any(self._steered))
+        start = self.positions if free else None
+        n_contacts = len(self.contacts)
+        out = np.empty((substeps, len(bodies), 2))
         for k in range(substeps):
-            if k == 0 or any(self._touching) or any(self._steered):
+            if k == 0 or not free:
                 self._apply(commands)
-            self.t += self.dt
-            self.space.step(self.dt)
-            out[k] = [b.position for b in bodies]
+            self.t += dt
+            space.step(dt)
+            if not free:
+                out[k] = [b.position for b in bodies]
+            elif len(self.contacts) != n_contacts or any(self._touching):
+                free = False  # a contact began: read the bodies from here on
+                out[: k + 1] = self._straight(start, commands, k + 1)
+                out[k] = [b.position for b in bodies]
+        if free:
+            out[:] = self._straight(start, commands, substeps)
+            out[-1] = self.positions
         return out
+
+    def _straight(
+        self, start: np.ndarray, commands: list[tuple[float, float]], k: int
+    ) -> np.ndarray:
+        """Positions after 1..k steps of free motion at the commands, ``(k, n, 2)``."""
+        steps = np.arange(1, k + 1)[:, None, None] * self.dt
+        return start[None] + steps * np.asarray(commands)[None]
 
     def _capped(self, velocities: np.ndarray) -> list[tuple[float, float]]:
         out = []

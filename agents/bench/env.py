@@ -1,17 +1,24 @@
-"""``autotamp bench env``: how fast the environments run.
+"""``autotamp bench env``: how fast the environments run, beside PettingZoo's MPE2.
 
-Two figures (docs/environments.md records them):
+Figures, all measured in one run (docs/environments.md and docs/rl.md record them):
 
-* one ``control="waypoints"`` step of a 4-robot Wall episode: the reference
-  plan executed in pymunk (100 Hz), checked (STL robustness, state sequence)
-  and turned into observations; the median over ``--repeats`` resets;
-* ``--velocity-steps`` (1,000) ``control="velocity"`` steps, resetting
-  whenever an episode ends (robustness after every step, as the reward
-  needs). ``--policy random`` drives random commands (episodes end early on
-  collisions); ``--policy still`` sends zeros, so every episode runs to its
-  time limit: the trajectory, and the cost of each step, keeps growing.
+* per scenario, ``control="velocity"`` steps with zero commands (every episode
+  runs to its time limit; resets excluded from the per-step time), in the
+  default dict observation and the array one: microseconds per step, steps per
+  second, and the cost of the step's own pymunk substeps (the same world, the
+  robots standing, ``substeps`` calls of ``Space.step``);
+* step-time flatness: the median step time over the last 50 steps of the
+  longest episode against the first 50 (the online robustness should keep a
+  step's cost independent of the episode's length);
+* ``gymnasium.vector.AsyncVectorEnv`` with 2 workers on the gym id (array
+  observation, random commands): environment steps per second;
+* MPE2's ``simple_v3`` (1 agent) and ``simple_spread_v4`` (3 agents) with zero
+  continuous commands, when ``mpe2`` is installed (``pip install mpe2``, for
+  this comparison only);
+* one ``control="waypoints"`` step of a 4-robot Wall episode (the reference
+  plan: simulate, check, observe).
 
-Both run the scenario without rendering, on one core.
+Everything runs without rendering, in this process (the vector env in 2 more).
 """
 
 from __future__ import annotations
@@ -20,6 +27,7 @@ import argparse
 import json
 import statistics
 import time
+from typing import Any
 
 import numpy as np
 
@@ -52,26 +60,80 @@ def time_waypoint_step(scenario: str, repeats: int, seed: int) -> dict[str, floa
 
 
 def time_velocity_steps(
-    scenario: str, steps: int, seed: int, policy: str = "random"
+    scenario: str, steps: int, seed: int, observation: str = "dict"
 ) -> dict[str, float]:
-    """Seconds for ``steps`` velocity steps (resets included)."""
-    env = autotamp_envs.parallel_env(scenario, control="velocity")
-    rng = np.random.default_rng(seed)
-    episodes = 1
+    """Zero-command velocity steps: time per step (resets excluded) and flatness."""
+    env = autotamp_envs.parallel_env(scenario, control="velocity", observation=observation)
+    zeros = {a: np.zeros(2, dtype=np.float32) for a in env.possible_agents}
     env.reset(seed=seed)
-    vmax = env.instance.vmax
-    t0 = time.perf_counter()
+    episodes, total, episode, longest = 1, 0.0, [], []
     for _ in range(steps):
         if not env.agents:
+            longest = max(longest, episode, key=len)
             env.reset()
-            episodes += 1
-        if policy == "random":
-            actions = {a: rng.uniform(-vmax, vmax, 2) for a in env.agents}
-        else:
-            actions = {a: np.zeros(2) for a in env.agents}
-        env.step(actions)
+            episodes, episode = episodes + 1, []
+        t0 = time.perf_counter()
+        env.step(zeros)
+        dt = time.perf_counter() - t0
+        total += dt
+        episode.append(dt)
+    longest = max(longest, episode, key=len)
+    k = min(50, len(longest) // 2)
+    first, last = statistics.median(longest[:k]), statistics.median(longest[-k:])
+    return {
+        "per_step_s": total / steps,
+        "steps_per_s": steps / total,
+        "episodes": episodes,
+        "steps": steps,
+        "episode_steps": len(longest),
+        "flatness": last / first,
+        "substeps_s": time_substeps(env, 200),
+    }
+
+
+def time_substeps(env: Any, repeats: int) -> float:
+    """Seconds for one step's pymunk substeps (``Space.step`` alone) in this env's world."""
+    world = env._new_world()
+    t0 = time.perf_counter()
+    for _ in range(repeats):
+        for _ in range(env.substeps):
+            world.space.step(env.dt)
+    return (time.perf_counter() - t0) / repeats
+
+
+def time_vector(scenario: str, steps: int, seed: int, workers: int = 2) -> dict[str, float]:
+    """``AsyncVectorEnv`` of ``workers`` copies of the gym id: environment steps per second."""
+    import gymnasium as gym
+
+    env_id = autotamp_envs.env_id(scenario)
+    make = [lambda: gym.make(env_id, control="velocity", observation="array")] * workers
+    venv = gym.vector.AsyncVectorEnv(make)
+    venv.reset(seed=seed)
+    venv.action_space.seed(seed)
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        venv.step(venv.action_space.sample())
     total = time.perf_counter() - t0
-    return {"total_s": total, "per_step_s": total / steps, "episodes": episodes, "steps": steps}
+    venv.close()
+    return {"env_steps_per_s": steps * workers / total, "workers": workers}
+
+
+def time_mpe2(steps: int, seed: int) -> dict[str, float] | None:
+    """MPE2's simple_v3 and simple_spread_v4, zero continuous commands; None without mpe2."""
+    try:
+        from mpe2 import simple_spread_v4, simple_v3
+    except ImportError:
+        return None
+    out = {}
+    for name, module in (("simple_v3", simple_v3), ("simple_spread_v4", simple_spread_v4)):
+        env = module.parallel_env(continuous_actions=True, max_cycles=10**9)
+        env.reset(seed=seed)
+        zeros = {a: np.zeros(env.action_space(a).shape, dtype=np.float32) for a in env.agents}
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            env.step(zeros)
+        out[name] = (time.perf_counter() - t0) / steps
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -79,37 +141,55 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="autotamp bench env", description=__doc__.splitlines()[0])
     parser.add_argument(
         "--scenario",
-        default="Wall",
+        nargs="+",
+        default=list(autotamp_envs.SCENARIOS),
         choices=list(autotamp_envs.SCENARIOS),
-        help="scenario for both figures (default: Wall, 4 robots)",
+        help="scenarios for the velocity figures (default: all six)",
     )
-    parser.add_argument("--repeats", type=int, default=20, help="waypoint steps to time")
-    parser.add_argument("--velocity-steps", type=int, default=1000)
-    parser.add_argument(
-        "--policy",
-        choices=["random", "still"],
-        default="random",
-        help="velocity commands: random, or zero (episodes run to the limit)",
-    )
+    parser.add_argument("--velocity-steps", type=int, default=1000, help="per scenario and mode")
+    parser.add_argument("--vector-steps", type=int, default=500, help="0 to leave it out")
+    parser.add_argument("--repeats", type=int, default=20, help="Wall waypoint steps to time")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args(argv)
-    if args.repeats < 1 or args.velocity_steps < 1:
-        parser.error("--repeats and --velocity-steps must be at least 1")
-    way = time_waypoint_step(args.scenario, args.repeats, args.seed)
-    vel = time_velocity_steps(args.scenario, args.velocity_steps, args.seed, args.policy)
+    if args.repeats < 1 or args.velocity_steps < 1 or args.vector_steps < 0:
+        parser.error("--repeats and --velocity-steps must be at least 1, --vector-steps >= 0")
+    mpe = time_mpe2(max(args.velocity_steps, 500), args.seed)
+    rows = {}
+    for name in args.scenario:
+        rows[name] = {
+            obs: time_velocity_steps(name, args.velocity_steps, args.seed, obs)
+            for obs in ("dict", "array")
+        }
+        if args.vector_steps:
+            rows[name]["async2"] = time_vector(name, args.vector_steps, args.seed)
+    way = time_waypoint_step("Wall", args.repeats, args.seed)
     if args.json:
-        print(json.dumps({"scenario": args.scenario, "waypoints_step": way, "velocity": vel}))
+        print(json.dumps({"velocity": rows, "mpe2": mpe, "waypoints_step": way}))
         return 0
+    print("velocity steps, zero commands (us/step; flatness = last 50 / first 50 steps):")
+    for name, r in rows.items():
+        d, a = r["dict"], r["array"]
+        line = (
+            f"  {name:15s} dict {d['per_step_s'] * 1e6:7.0f} us ({d['steps_per_s']:6.0f}/s, "
+            f"flat {d['flatness']:.2f})  array {a['per_step_s'] * 1e6:7.0f} us "
+            f"(flat {a['flatness']:.2f})  pymunk substeps {d['substeps_s'] * 1e6:5.0f} us "
+            f"(step = {d['per_step_s'] / d['substeps_s']:.0f}x)"
+        )
+        if "async2" in r:
+            line += f"  AsyncVectorEnv(2) {r['async2']['env_steps_per_s']:6.0f} steps/s"
+        print(line)
+    if mpe is None:
+        print("MPE2: not installed (pip install mpe2 to compare)")
+    else:
+        print(
+            f"MPE2 zero commands: simple_v3 {mpe['simple_v3'] * 1e6:.0f} us/step, "
+            f"simple_spread_v4 {mpe['simple_spread_v4'] * 1e6:.0f} us/step"
+        )
     print(
-        f"{args.scenario}: one waypoints step ({way['agents']} robots, "
-        f"{way['samples_per_agent']} samples each): median {way['median_s'] * 1e3:.1f} ms "
-        f"(min {way['min_s'] * 1e3:.1f}, max {way['max_s'] * 1e3:.1f}; "
-        f"reference plans succeeded {way['success_rate']:.0%})"
-    )
-    print(
-        f"{args.scenario}: {vel['steps']} velocity steps ({args.policy}): {vel['total_s']:.2f} s "
-        f"({vel['per_step_s'] * 1e3:.2f} ms/step, {vel['episodes']} episodes)"
+        f"Wall: one waypoints step ({way['agents']} robots, {way['samples_per_agent']} samples "
+        f"each): median {way['median_s'] * 1e3:.1f} ms (min {way['min_s'] * 1e3:.1f}, max "
+        f"{way['max_s'] * 1e3:.1f}; reference plans succeeded {way['success_rate']:.0%})"
     )
     return 0
 

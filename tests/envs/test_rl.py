@@ -224,3 +224,23 @@ def test_progress_stay_and_obligation_age() -> None:
     assert obligation[1] == 1 and obligation[0] == pytest.approx(1.0 / 2.0)  # 1 s of 2
     answered = _progress(formula, [(0.5, 0.5), (4.5, 0.5), (6, 3)], REGIONS)
     assert answered[16] == 0 and answered[15] == 0
+
+
+@pytest.mark.parametrize("observation", ["dict", "array"])
+def test_step_time_does_not_grow_with_the_episode(observation: str) -> None:
+    """ChipsChallenge's task settles as it goes: the last 50 steps of a 500-step episode
+    cost about what the first 50 did (docs/rl.md: 1.5x at most; the best of 3 episodes)."""
+    import time
+
+    env = autotamp_envs.parallel_env("ChipsChallenge", control="velocity", observation=observation)
+    ratios = []
+    for _ in range(3):
+        env.reset(seed=0)
+        times = []
+        while env.agents:
+            t0 = time.perf_counter()
+            env.step({"agent_0": np.zeros(2)})
+            times.append(time.perf_counter() - t0)
+        assert len(times) == 500
+        ratios.append(np.median(times[-50:]) / np.median(times[:50]))
+    assert min(ratios) < 1.5, ratios
