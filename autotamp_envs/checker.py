@@ -103,23 +103,10 @@ def goal_violation(
     ]
 
 
-def conjuncts(formula: Any) -> list[Any]:
-    """Top-level parts of an and-chain (the whole formula when it is not one)."""
-    from planners.stl.formula import And
-
-    out, stack = [], [formula]
-    while stack:
-        node = stack.pop()
-        if isinstance(node, And):
-            stack.extend([node.right, node.left])
-        else:
-            out.append(node)
-    return out
-
-
 def task_failures(formula: Any, trajectories: list[np.ndarray], regions: dict) -> list[str]:
     """Each top-level part of the task that the trajectory violates, in words."""
     from autotamp_envs.text import formula_words
+    from planners.stl import conjuncts
     from planners.stl.robustness import robustness
 
     out = []

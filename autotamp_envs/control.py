@@ -24,7 +24,6 @@ from gymnasium import spaces
 from autotamp_envs.checker import (
     Outcome,
     check,
-    conjuncts,
     contact_violations,
     goal_violation,
     is_success,
@@ -174,6 +173,8 @@ class VelocityControl:
         self._len = 1
         # One monitor per top-level part: the task's robustness is their min (an
         # and-chain's), and the reward's potential their mean.
+        from planners.stl import conjuncts
+
         self._monitors = [
             task_monitor(part, regions, n, self.trajectories) for part in conjuncts(formula)
         ]

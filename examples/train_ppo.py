@@ -4,9 +4,10 @@ HouseWorld1's default task (visit the MasterBedroom, then the RestRoom, end at
 the goal point; start and goal drawn per episode) for one robot, or Wall's four
 robots centrally through its gym id (one policy, joint action, team reward).
 Each seed writes ``<out>/<scenario>-seed<k>.csv`` (one row per finished
-episode: steps so far, return, success) and a final evaluation of the
-deterministic policy; ``--plot`` draws the learning curves of every seed found
-in ``--out`` as PNG (success rate and return against steps).
+training episode: steps so far, return, success), the model (``.zip``) and
+the evaluation of the deterministic policy on fresh episodes (``.json``);
+``--plot`` draws the learning curves of every seed found in ``--out`` as PNG
+(success rate and return against steps).
 
     pip install -e ".[rl]"
     python examples/train_ppo.py --scenario HouseWorld1 --steps 60000 --seeds 0 1 2
@@ -96,7 +97,7 @@ def train(
     *,
     n_envs: int = 4,
     n_steps: int = 512,
-    eval_episodes: int = 20,
+    eval_episodes: int = 50,
 ) -> dict[str, Any]:
     """Train one seed; the CSV log, the evaluation and the timings go under ``out``."""
     import torch
@@ -122,6 +123,7 @@ def train(
     start = time.perf_counter()
     model.learn(steps, callback=EpisodeLog(out / f"{scenario}-seed{seed}.csv"))
     seconds = time.perf_counter() - start
+    model.save(out / f"{scenario}-seed{seed}.zip")
     result = {
         "scenario": scenario,
         "seed": seed,
@@ -176,7 +178,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--n-envs", type=int, default=4)
     parser.add_argument("--n-steps", type=int, default=512, help="PPO rollout per env")
-    parser.add_argument("--eval-episodes", type=int, default=20)
+    parser.add_argument("--eval-episodes", type=int, default=50)
     parser.add_argument("--out", type=Path, default=Path("runs/ppo"))
     parser.add_argument("--plot", type=Path, help="draw the curves of --out into this folder")
     args = parser.parse_args(argv)

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 import autotamp_envs
-from autotamp_envs.checker import conjuncts
 from autotamp_envs.reward import goal_margin, potential
 from autotamp_envs.sim import reference_position
+from planners.stl import conjuncts
 from planners.stl.robustness import robustness
 
 from .helpers import reference_actions
