@@ -1,9 +1,10 @@
 """Run a random velocity policy in an AutoTAMP scenario (control="velocity", for RL).
 
 Every step each robot gets a random (vx, vy), held for ``step_dt`` seconds;
-the reward is the change of the task's STL robustness, so an episode's return
-is how much closer to satisfying the task the robots ended than they started.
-Episodes end on success or a collision, or are truncated at the time limit.
+the reward is shaped by the task's STL robustness (docs/rl.md), so an
+episode's return is mostly how much closer to satisfying the task the robots
+ended than they started, less 1 for a collision. Episodes end on success or a
+collision, or are truncated at the time limit.
 
     python examples/random_velocity_policy.py --scenario Rover --episodes 5
 """

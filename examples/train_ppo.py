@@ -72,15 +72,17 @@ class EpisodeLog:
         return _Log()
 
 
-def evaluate(model: Any, scenario: str, episodes: int, seed: int) -> dict[str, float]:
-    """Success rate and mean return of the deterministic policy on fresh episodes."""
+def evaluate(
+    model: Any, scenario: str, episodes: int, seed: int, deterministic: bool = True
+) -> dict[str, float]:
+    """Success rate and mean return of the policy on fresh episodes (seeds unused in training)."""
     env = make_env(scenario)
     wins, returns = 0, []
     for k in range(episodes):
         obs, _ = env.reset(seed=10_000 + seed * 1_000 + k)
         total, done, info = 0.0, False, {}
         while not done:
-            action, _ = model.predict(obs, deterministic=True)
+            action, _ = model.predict(obs, deterministic=deterministic)
             obs, reward, terminated, truncated, info = env.step(action)
             total += float(reward)
             done = terminated or truncated
@@ -135,6 +137,31 @@ def train(
     return result
 
 
+def evaluate_saved(scenario: str, runs: Path, episodes: int) -> list[dict[str, Any]]:
+    """The saved models of ``runs`` on fresh episodes, deterministic and sampled actions."""
+    import torch
+    from stable_baselines3 import PPO
+
+    torch.manual_seed(0)
+    out = []
+    for path in sorted(runs.glob(f"{scenario}-seed*.zip")):
+        seed = int(path.stem.rsplit("seed", 1)[1])
+        model = PPO.load(path, device="cpu")
+        model.set_random_seed(seed)
+        out.append(
+            {
+                "scenario": scenario,
+                "seed": seed,
+                "episodes": episodes,
+                "deterministic": evaluate(model, scenario, episodes, seed, True),
+                "sampled": evaluate(model, scenario, episodes, seed, False),
+            }
+        )
+    if not out:
+        raise SystemExit(f"no {scenario}-seed*.zip in {runs}: train first")
+    return out
+
+
 def plot(scenario: str, runs: Path, img: Path, window: int = 50) -> Path:
     """Success rate and return against steps, one line per seed, as one PNG."""
     import matplotlib
@@ -181,9 +208,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--eval-episodes", type=int, default=50)
     parser.add_argument("--out", type=Path, default=Path("runs/ppo"))
     parser.add_argument("--plot", type=Path, help="draw the curves of --out into this folder")
+    parser.add_argument(
+        "--evaluate", action="store_true", help="evaluate the models saved in --out, no training"
+    )
     args = parser.parse_args(argv)
     if args.plot is not None:
         print(plot(args.scenario, args.out, args.plot))
+        return 0
+    if args.evaluate:
+        for row in evaluate_saved(args.scenario, args.out, args.eval_episodes):
+            print(json.dumps(row))
         return 0
     for seed in args.seeds:
         result = train(

@@ -35,6 +35,10 @@ def test_ppo_trains_logs_evaluates_and_plots(scenario: str, tmp_path, capsys) ->
         rows = list(csv.DictReader(f))
     assert rows and int(rows[-1]["steps"]) <= 2048 + 2 * 256
     assert all(r["success"] in ("0", "1") for r in rows)
+    again = ["--scenario", scenario, "--out", str(tmp_path), "--evaluate", "--eval-episodes", "2"]
+    assert train.main(again) == 0  # the saved model, reloaded
+    row = json.loads(capsys.readouterr().out.splitlines()[-1])
+    assert row["seed"] == 0 and set(row) >= {"deterministic", "sampled"}
     pytest.importorskip("matplotlib")
     assert (
         train.main(["--scenario", scenario, "--out", str(tmp_path), "--plot", str(tmp_path)]) == 0
