@@ -8,12 +8,14 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 from collections.abc import Sequence
 
 BENCHMARKS = {
     "planner": ("agents.bench.planner", "the STL planner on each scenario's reference tasks"),
     "env": ("agents.bench.env", "simulation speed of the environments"),
+    "limits": ("agents.bench.limits", "the planner's time and memory on very large problems"),
 }
 
 
@@ -101,9 +103,9 @@ def _report(args: argparse.Namespace) -> int:
 
 
 def _dataset(args: argparse.Namespace) -> int:
-    from autotamp_envs import dataset
+    from agents.dataset_command import main as dataset_main
 
-    return int(dataset.main(args.args) or 0)
+    return int(dataset_main(args.args) or 0)
 
 
 def _usage(parser: argparse.ArgumentParser) -> int:
@@ -122,11 +124,22 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    try:
+        return _main(argv)
+    except BrokenPipeError:
+        # The reader went away (``autotamp dataset --ids | head``): not an error of ours.
+        # Point stdout at /dev/null so the interpreter's final flush does not fail again.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141  # as a shell reports a process ended by SIGPIPE
+
+
+def _main(argv: Sequence[str] | None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ["dataset"]:  # its own options, e.g. --case ID, go straight through
-        from autotamp_envs import dataset
+        from agents.dataset_command import main as dataset_main
 
-        return int(dataset.main(argv[1:]) or 0)
+        return int(dataset_main(argv[1:]) or 0)
     parser = build_parser()
     args = parser.parse_args(argv)
     if not hasattr(args, "run"):

@@ -61,6 +61,8 @@ class Route:
 class TaskPlanner(Agent):
     """Shared machinery: plan a region sequence for one robot, leg by leg."""
 
+    family: ClassVar[str] = "LLMs as Task Planners"
+
     def leg(self, route: Route, agent: int, region: str, *, last: bool) -> PlanResult | None:
         ctx = self.context
         limit = ctx.time_limit if ctx.time_limit is not None else ctx.horizon
@@ -111,17 +113,26 @@ class TaskPlanner(Agent):
 
 class TaskNaive(TaskPlanner):
     method: ClassVar[str] = "task_naive"
+    label: ClassVar[str] = "Task Planning (naive)"
 
     def plan(self, text: str) -> dict[str, np.ndarray]:
         answer = self.chat.ask(fill("task_plan", environment=text), stage="plan")
         sequences, _ = self.read_plan(answer)
         if sequences is None:
             return self.stay("no readable sub-task plan")
+        if self.context.n_agents > 1:
+            # The method as the paper describes it: a collision between robots is its failure.
+            self.trace.add(
+                "note",
+                reason="robots planned separately; collisions between them "
+                "are not avoided (the paper's naive task planning)",
+            )
         return self.as_plan(self.routes(sequences))
 
 
 class TaskFeedback(TaskPlanner):
     method: ClassVar[str] = "task_feedback"
+    label: ClassVar[str] = "Task Planning (feedback)"
     multi_agent: ClassVar[bool] = False
 
     def plan(self, text: str) -> dict[str, np.ndarray]:
@@ -146,6 +157,7 @@ class TaskFeedback(TaskPlanner):
 
 class SayCan(TaskPlanner):
     method: ClassVar[str] = "saycan"
+    label: ClassVar[str] = "SayCan"
     multi_agent: ClassVar[bool] = False
 
     def __init__(self, llm: LLMClient | None = None, *, scoring: str = "auto", **options: Any):

@@ -74,7 +74,11 @@ class WaypointControl:
             if i in actions:
                 try:
                     plan = read_plan(
-                        actions[i], name, task.starts[i], max_waypoints=self.max_waypoints
+                        actions[i],
+                        name,
+                        task.starts[i],
+                        max_waypoints=self.max_waypoints,
+                        horizon=self.scenario.plan_horizon(task),
                     )
                 except PlanError as exc:
                     if self.strict:

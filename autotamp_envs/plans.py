@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from autotamp_envs.geometry import Box, Point
+from autotamp_envs.text import num
 
 #: Most waypoints accepted per robot and attempt (rows given; an implicit start is extra).
 MAX_WAYPOINTS = 64
@@ -27,6 +28,12 @@ START_TOLERANCE = 0.01
 #: Relative slack on vmax before a segment counts as too fast (rounding in plans).
 SPEED_TOLERANCE = 1e-6
 
+#: A plan ending later than this many times the time limit (or horizon) is refused
+#: before it is simulated: simulating it would cost time and memory in proportion
+#: to its length (t = 1e7 s is 89 GiB of samples), for a verdict known in advance.
+#: A plan somewhat past the limit is executed and fails on the limit, with feedback.
+MAX_TIME_FACTOR = 10.0
+
 
 class PlanError(ValueError):
     """A plan that cannot be executed; the message names the agent and the problem."""
@@ -37,14 +44,19 @@ class PlanError(ValueError):
         super().__init__(f"{agent}: {reason}")
 
 
-def _fmt(x: float) -> str:
-    return f"{round(float(x), 3) + 0.0:g}"
-
-
 def read_plan(
-    raw: Any, agent: str, start: Point, *, max_waypoints: int = MAX_WAYPOINTS
+    raw: Any,
+    agent: str,
+    start: Point,
+    *,
+    max_waypoints: int = MAX_WAYPOINTS,
+    horizon: float | None = None,
 ) -> np.ndarray:
-    """The plan as a float ``(N, 3)`` array with its start row, or a :class:`PlanError`."""
+    """The plan as a float ``(N, 3)`` array with its start row, or a :class:`PlanError`.
+
+    With ``horizon`` (the time limit, or the scenario's horizon), a plan ending
+    after ``MAX_TIME_FACTOR`` times it is refused here, before any simulation.
+    """
     try:
         arr = np.array(raw, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -68,22 +80,29 @@ def read_plan(
             agent, f"waypoint {row + 1} has a non-finite {'xyt'[col]} ({arr[row, col]})"
         )
     if arr[0, 2] < 0:
-        raise PlanError(agent, f"the first waypoint has t={_fmt(arr[0, 2])}; times start at 0")
+        raise PlanError(agent, f"the first waypoint has t={num(arr[0, 2])}; times start at 0")
     if arr[0, 2] > 0:
         arr = np.vstack([[start[0], start[1], 0.0], arr])
     elif math.hypot(arr[0, 0] - start[0], arr[0, 1] - start[1]) > START_TOLERANCE:
         raise PlanError(
             agent,
-            f"the first waypoint ({_fmt(arr[0, 0])}, {_fmt(arr[0, 1])}) at t=0 is not "
-            f"the start ({_fmt(start[0])}, {_fmt(start[1])})",
+            f"the first waypoint ({num(arr[0, 0])}, {num(arr[0, 1])}) at t=0 is not "
+            f"the start ({num(start[0])}, {num(start[1])})",
+        )
+    if horizon is not None and arr[-1, 2] > MAX_TIME_FACTOR * horizon:
+        raise PlanError(
+            agent,
+            f"the plan ends at t={num(arr[-1, 2])} s, far past the time limit of "
+            f"{num(horizon)} s (plans ending after {num(MAX_TIME_FACTOR)}x the limit "
+            "are not executed)",
         )
     steps = np.diff(arr[:, 2])
     if np.any(steps <= 0):
         k = int(np.argmax(steps <= 0)) + 1
         raise PlanError(
             agent,
-            f"times must increase: waypoint {k + 1} has t={_fmt(arr[k, 2])}, "
-            f"not after waypoint {k} (t={_fmt(arr[k - 1, 2])})",
+            f"times must increase: waypoint {k + 1} has t={num(arr[k, 2])}, "
+            f"not after waypoint {k} (t={num(arr[k - 1, 2])})",
         )
     return arr
 
@@ -94,8 +113,8 @@ def speed_violations(plan: np.ndarray, vmax: float, limit: int = 3) -> list[str]
     speeds = np.hypot(d[:, 0], d[:, 1]) / d[:, 2]
     fast = np.flatnonzero(speeds > vmax * (1 + SPEED_TOLERANCE))
     out = [
-        f"moved too fast: waypoints {k + 1} to {k + 2} (t={_fmt(plan[k, 2])} to "
-        f"{_fmt(plan[k + 1, 2])} s) need {speeds[k]:.2f} m/s, above vmax {_fmt(vmax)} m/s"
+        f"moved too fast: waypoints {k + 1} to {k + 2} (t={num(plan[k, 2])} to "
+        f"{num(plan[k + 1, 2])} s) need {speeds[k]:.2f} m/s, above vmax {num(vmax)} m/s"
         for k in fast[:limit]
     ]
     if len(fast) > limit:
@@ -110,8 +129,8 @@ def bounds_violations(plan: np.ndarray, workspace: Box, limit: int = 3) -> list[
         (plan[:, 0] < x0) | (plan[:, 0] > x1) | (plan[:, 1] < y0) | (plan[:, 1] > y1)
     )
     out = [
-        f"waypoint {k + 1} ({_fmt(plan[k, 0])}, {_fmt(plan[k, 1])}) is outside the workspace "
-        f"x in [{_fmt(x0)}, {_fmt(x1)}], y in [{_fmt(y0)}, {_fmt(y1)}]"
+        f"waypoint {k + 1} ({num(plan[k, 0])}, {num(plan[k, 1])}) is outside the workspace "
+        f"x in [{num(x0)}, {num(x1)}], y in [{num(y0)}, {num(y1)}]"
         for k in out_rows[:limit]
     ]
     if len(out_rows) > limit:

@@ -200,7 +200,9 @@ def plot(scenario: str, runs: Path, img: Path, window: int = 50) -> Path:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--scenario", default="HouseWorld1", choices=list(autotamp_envs.SCENARIOS))
+    parser.add_argument(
+        "--scenario", default="HouseWorld1", choices=list(autotamp_envs.scenario_names())
+    )
     parser.add_argument("--steps", type=int, default=60_000, help="environment steps per seed")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--n-envs", type=int, default=4)

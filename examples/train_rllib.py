@@ -70,7 +70,7 @@ def summary(result: dict[str, Any]) -> dict[str, Any]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--scenario", default="Wall", choices=list(autotamp_envs.SCENARIOS))
+    parser.add_argument("--scenario", default="Wall", choices=list(autotamp_envs.scenario_names()))
     parser.add_argument("--iterations", type=int, default=20)
     parser.add_argument("--env-runners", type=int, default=2)
     parser.add_argument("--rollout", type=int, default=200, help="steps per env runner")

@@ -142,8 +142,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--scenario",
         nargs="+",
-        default=list(autotamp_envs.SCENARIOS),
-        choices=list(autotamp_envs.SCENARIOS),
+        default=list(autotamp_envs.scenario_names()),
+        choices=list(autotamp_envs.scenario_names()),
         help="scenarios for the velocity figures (default: all six)",
     )
     parser.add_argument("--velocity-steps", type=int, default=1000, help="per scenario and mode")

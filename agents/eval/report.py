@@ -3,6 +3,8 @@
 Success rates come with their counts and a 95% Wilson score interval (it
 stays inside [0, 1] and behaves at 0% and 100%, where the normal
 approximation does not). Rows are (model, method) pairs in the paper's order.
+Pairs that could not run (infrastructure errors, :mod:`agents.eval.errors`)
+are not results: they are left out of the rates and counted beside them.
 """
 
 from __future__ import annotations
@@ -16,32 +18,45 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-TABLES = {
-    "Table I: single-agent scenarios": ("HouseWorld1", "HouseWorld2", "ChipsChallenge"),
-    "Table II: multi-agent scenarios": ("Overcooked", "Rover", "Wall"),
-}
-SCENARIO_NOTES = {
-    "HouseWorld1": "Soft Time Constraint",
-    "HouseWorld2": "Hard Time Constraint",
-    "ChipsChallenge": "Hard Geometric Constraints",
-    "Overcooked": "Hard Time & Geometric",
-    "Rover": "Hard Time & Geometric",
-    "Wall": "Hard Time & Geometric",
-}
-# (method id, family, label) in the paper's row order; unknown methods follow.
-METHODS = (
-    ("end2end", "LLMs as Motion Planners", "End-to-end Motion Planning"),
-    ("task_naive", "LLMs as Task Planners", "Task Planning (naive)"),
-    ("saycan", "LLMs as Task Planners", "SayCan"),
-    ("task_feedback", "LLMs as Task Planners", "Task Planning (feedback)"),
-    ("translate", "LLMs as Translators", "No Corrections"),
-    ("translate_syntax", "LLMs as Translators", "Syntax"),
-    ("autotamp", "LLMs as Translators", "Syntax + Semantics (AutoTAMP)"),
-    ("nl2tl", "LLMs as Translators", "NL2TL + Syntax + Semantics"),
-    ("oracle", "Planner upper bound", "Oracle (reference STL)"),
-)
-_ORDER = {m: i for i, (m, _, _) in enumerate(METHODS)}
-_LABEL = {m: (family, label) for m, family, label in METHODS}
+from agents.eval.errors import is_error
+from agents.eval.store import settled
+
+TABLE_TITLES = ("Table I: single-agent scenarios", "Table II: multi-agent scenarios")
+
+
+def tables() -> dict[str, tuple[str, ...]]:
+    """Table title -> its scenarios: one robot in Table I, several in Table II (registry order)."""
+    from autotamp_envs import scenario_class, scenario_names
+
+    single = tuple(n for n in scenario_names() if scenario_class(n).n_agents == 1)
+    multi = tuple(n for n in scenario_names() if scenario_class(n).n_agents > 1)
+    return dict(zip(TABLE_TITLES, (single, multi), strict=True))
+
+
+def scenario_note(name: str) -> str:
+    """What the tables print for a scenario (its constraint type, as the paper's columns)."""
+    from autotamp_envs import scenario_class
+
+    try:
+        return scenario_class(name).constraint or name
+    except ValueError:
+        return name
+
+
+def _method_order() -> dict[str, int]:
+    from agents import METHODS
+
+    return {m: i for i, m in enumerate(METHODS)}
+
+
+def method_label(method: str) -> tuple[str, str]:
+    """``(family, label)`` of a method for the tables, from its class."""
+    from agents import METHODS
+
+    cls = METHODS.get(method)
+    if cls is None:
+        return ("Other", method)
+    return (cls.family, cls.label or method)
 
 
 def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -61,24 +76,30 @@ class Cell:
     cost_usd: float = 0.0
     unpriced: int = 0
     time_s: float = 0.0
+    errors: int = 0
 
     @property
     def rate(self) -> float:
         return self.successes / self.n if self.n else float("nan")
 
     def text(self) -> str:
+        missing = f", {self.errors} missing (errors)" if self.errors else ""
         if not self.n:
-            return "-"
+            return f"-{missing}"
         lo, hi = wilson_interval(self.successes, self.n)
-        return f"{100 * self.rate:.1f}% ({self.successes}/{self.n}) [{100 * lo:.1f}-{100 * hi:.1f}]"
+        rate = f"{100 * self.rate:.1f}% ({self.successes}/{self.n})"
+        return f"{rate} [{100 * lo:.1f}-{100 * hi:.1f}]{missing}"
 
 
 class Report:
     def __init__(self, rows: Iterable[dict[str, Any]]):
         self.cells: dict[tuple[str, str, str], Cell] = defaultdict(Cell)
-        for row in rows:
+        for row in settled(rows):
             key = (str(row.get("model") or "-"), str(row["method"]), str(row["scenario"]))
             cell = self.cells[key]
+            if is_error(row):
+                cell.errors += 1
+                continue
             cell.n += 1
             cell.successes += bool(row.get("success"))
             cost = row.get("cost_usd")
@@ -90,7 +111,8 @@ class Report:
 
     def row_keys(self) -> list[tuple[str, str]]:
         keys = {(model, method) for model, method, _ in self.cells}
-        return sorted(keys, key=lambda k: (k[0], _ORDER.get(k[1], len(_ORDER)), k[1]))
+        order = _method_order()
+        return sorted(keys, key=lambda k: (k[0], order.get(k[1], len(order)), k[1]))
 
     def scenarios(self) -> set[str]:
         return {s for _, _, s in self.cells}
@@ -101,7 +123,7 @@ class Report:
         for model, method in self.row_keys():
             if not any((model, method, s) in self.cells for s in scenarios):
                 continue
-            family, label = _LABEL.get(method, ("Other", method))
+            family, label = method_label(method)
             cells = [
                 self.cells[(model, method, s)].text() if (model, method, s) in self.cells else "-"
                 for s in scenarios
@@ -115,13 +137,15 @@ class Report:
         for model, method in self.row_keys():
             cells = [c for (mo, me, _), c in self.cells.items() if (mo, me) == (model, method)]
             n = sum(c.n for c in cells)
+            if not n:
+                continue
             cost = sum(c.cost_usd for c in cells)
             unpriced = sum(c.unpriced for c in cells)
             shown = f"{cost:.4f}" + (f" (+{unpriced} unpriced)" if unpriced else "")
             body.append(
                 [
                     model,
-                    _LABEL.get(method, ("", method))[1],
+                    method_label(method)[1],
                     str(n),
                     shown,
                     f"{cost / n:.4f}",
@@ -132,14 +156,26 @@ class Report:
 
     def markdown(self) -> str:
         parts = []
-        for title, scenarios in TABLES.items():
-            present = tuple(s for s in scenarios if s in self.scenarios())
+        known = self.scenarios()
+        groups = tables()
+        others = tuple(sorted(s for s in known if not any(s in v for v in groups.values())))
+        if others:
+            groups["Other scenarios"] = others
+        for title, scenarios in groups.items():
+            present = tuple(s for s in scenarios if s in known)
             if not present:
                 continue
             parts.append(f"## {title}\n")
             parts.append(_markdown_table(self.table(present)))
-            notes = ", ".join(f"{s}: {SCENARIO_NOTES[s]}" for s in present)
+            notes = ", ".join(f"{s}: {scenario_note(s)}" for s in present)
             parts.append(f"\nSuccess rate (successes/cases) [95% Wilson interval]. {notes}.\n")
+        errors = sum(c.errors for c in self.cells.values())
+        if errors:
+            parts.append(
+                f"{errors} pair{'s' if errors > 1 else ''} could not run (infrastructure "
+                "errors, 'missing' above): not counted in the rates; rerun the same command "
+                "to retry them.\n"
+            )
         parts.append("## Cost and time per method\n")
         parts.append(_markdown_table(self.costs()))
         return "\n".join(parts)
@@ -163,6 +199,7 @@ class Report:
                 "ci_high",
                 "cost_usd",
                 "mean_time_s",
+                "errors",
             ]
         )
         for (model, method, scenario), cell in sorted(self.cells.items()):
@@ -178,7 +215,8 @@ class Report:
                     f"{lo:.4f}",
                     f"{hi:.4f}",
                     f"{cell.cost_usd:.6f}",
-                    f"{cell.time_s / cell.n:.3f}",
+                    f"{cell.time_s / cell.n:.3f}" if cell.n else "nan",
+                    cell.errors,
                 ]
             )
         paths["csv"].write_text(buffer.getvalue())

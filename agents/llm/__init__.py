@@ -9,6 +9,8 @@ Backends are imported only when built, so no SDK loads unless used.
 """
 
 from agents.llm.base import (
+    MAX_ANSWER_CHARS,
+    BadResponseError,
     Completion,
     LLMClient,
     LLMError,
@@ -18,9 +20,11 @@ from agents.llm.base import (
     Request,
     Scores,
     ScoringUnsupportedError,
+    ServiceError,
     make_request,
 )
 from agents.llm.cache import CachedClient
+from agents.llm.external import AnswerTimeoutError, FilesClient, HumanClient
 from agents.llm.pricing import PRICES, cost_usd
 from agents.llm.scripted import ScriptedClient
 from agents.llm.spec import make_client
@@ -40,10 +44,15 @@ def __getattr__(name: str):
 
 
 __all__ = [
+    "MAX_ANSWER_CHARS",
     "PRICES",
+    "AnswerTimeoutError",
     "AnthropicClient",
+    "BadResponseError",
     "CachedClient",
     "Completion",
+    "FilesClient",
+    "HumanClient",
     "LLMClient",
     "LLMError",
     "LogprobScorer",
@@ -54,6 +63,7 @@ __all__ = [
     "Scores",
     "ScoringUnsupportedError",
     "ScriptedClient",
+    "ServiceError",
     "cost_usd",
     "make_client",
     "make_request",

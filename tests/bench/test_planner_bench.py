@@ -1,0 +1,47 @@
+"""The planner benchmark command runs end to end (small: Wall, one draw per instance)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from agents.bench import planner as bench
+from planners.stl import parse
+
+
+def test_houseworld_reference_problems_are_the_datasets_tasks() -> None:
+    import autotamp_envs
+    from autotamp_envs.scenarios.houseworld import TASK_FORMULAS
+
+    cases = bench.reference_cases("HouseWorld1", 1, seed=0, source="reference")
+    regions = autotamp_envs.get_scenario("HouseWorld1").instances[0].region_boxes()
+    by_label = {c.label: c.formula for c in cases}
+    assert by_label["default"] == cases[0].task.formula
+    for number, formula in TASK_FORMULAS.items():
+        if formula != cases[0].task.formula:
+            assert by_label[f"task{number:02d}"] == formula
+    assert all(parse(c.formula, regions) for c in cases)
+
+
+def test_bench_runs_and_writes_rows(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "rows.json"
+    code = bench.main(
+        [
+            "--scenario",
+            "Wall",
+            "--cases",
+            "1",
+            "--source",
+            "reference",
+            "--json",
+            str(out),
+            "--quiet",
+        ]
+    )
+    assert code == 0
+    data = json.loads(out.read_text())
+    (summary,) = data["summary"]
+    assert summary["scenario"] == "Wall" and summary["problems"] == len(data["rows"]) == 3
+    assert summary["solved"] == summary["verified_in_sim"] == 3
+    assert all(r["sim_success"] and r["solved"] for r in data["rows"])
+    assert "Wall" in capsys.readouterr().out
