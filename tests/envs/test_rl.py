@@ -63,6 +63,7 @@ def _run_vector(envs: gym.vector.VectorEnv, steps: int) -> int:
     return ends
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ALL)
 def test_vector_envs_every_id(name: str) -> None:
     env_id = autotamp_envs.env_id(name)

@@ -22,6 +22,7 @@ def _load(name: str):
     return module
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scenario", ["HouseWorld1", "Wall"])
 def test_ppo_trains_logs_evaluates_and_plots(scenario: str, tmp_path, capsys) -> None:
     pytest.importorskip("stable_baselines3")
@@ -46,6 +47,7 @@ def test_ppo_trains_logs_evaluates_and_plots(scenario: str, tmp_path, capsys) ->
     assert (tmp_path / f"ppo-{scenario}.png").read_bytes()[:4] == b"\x89PNG"
 
 
+@pytest.mark.slow
 def test_rllib_one_iteration_with_two_env_runners(capsys) -> None:
     pytest.importorskip("ray.rllib")
     pytest.importorskip("torch")
