@@ -4,8 +4,8 @@
 >>> @register_scenario
 ... class MyRoom(Scenario): ...                      # doctest: +SKIP
 
-Registering a class makes it a Gymnasium id (one robot) and a PettingZoo id
-(every scenario), a group of dataset cases and a scenario ``autotamp eval``
+Registering a class makes it a Gymnasium id (several robots centrally
+controlled) and a PettingZoo id, a group of dataset cases and a scenario ``autotamp eval``
 runs. The built-in scenarios register themselves when
 :mod:`autotamp_envs.scenarios` is imported (the package does that at import).
 """
@@ -81,7 +81,7 @@ def scenario_names() -> tuple[str, ...]:
 
 
 def single_agent_names() -> tuple[str, ...]:
-    """Registered scenarios with one robot (they also have a Gymnasium id)."""
+    """Registered scenarios with one robot."""
     return tuple(n for n, c in _CLASSES.items() if c.n_agents == 1)
 
 
@@ -105,9 +105,16 @@ def get_scenario(name: str) -> Scenario:
 def _register_ids(name: str, n_agents: int) -> None:
     import gymnasium
 
-    if n_agents == 1 and env_id(name) not in gymnasium.registry:
+    if env_id(name) not in gymnasium.registry:
+        from autotamp_envs.env import max_velocity_steps
+
         gymnasium.register(
-            id=env_id(name), entry_point="autotamp_envs:_make_single", kwargs={"name": name}
+            id=env_id(name),
+            entry_point="autotamp_envs:_make_gym",
+            kwargs={"name": name},
+            # The env's own longest velocity episode at the default step_dt (0.1 s).
+            max_episode_steps=max_velocity_steps(get_scenario(name), 0.1),
+            disable_env_checker=True,  # the entry point applies CheckedEnv instead
         )
     try:
         import pettingzoo

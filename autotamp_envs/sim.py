@@ -132,12 +132,63 @@ class World:
 
     def step(self, velocities: np.ndarray) -> None:
         """Advance one ``dt`` with the given ``(n, 2)`` velocity commands, capped at vmax."""
-        for i, (body, v) in enumerate(zip(self.bodies, velocities, strict=True)):
+        self._apply(self._capped(velocities))
+        # Contacts found during this step are stamped with its end time.
+        self.t += self.dt
+        self.space.step(self.dt)
+
+    def advance(self, velocities: np.ndarray, substeps: int) -> np.ndarray:
+        """``substeps`` steps of :meth:`step` with one command; positions after each, ``(k, n, 2)``.
+
+        The same motion as calling :meth:`step` ``substeps`` times. While no
+        robot touches anything the commands stay set, so a step is one pymunk
+        call, and if nothing began touching either, every robot moved in a
+        straight line at its command: the positions in between are read off
+        that line instead of from each body.
+        """
+        commands = self._capped(velocities)
+        bodies, space, dt = self.bodies, self.space, self.dt
+        free = not (any(self._touching) or any(self._steered))
+        start = self.positions if free else None
+        n_contacts = len(self.contacts)
+        out = np.empty((substeps, len(bodies), 2))
+        for k in range(substeps):
+            if k == 0 or not free:
+                self._apply(commands)
+            self.t += dt
+            space.step(dt)
+            if not free:
+                out[k] = [b.position for b in bodies]
+            elif len(self.contacts) != n_contacts or any(self._touching):
+                free = False  # a contact began: read the bodies from here on
+                out[: k + 1] = self._straight(start, commands, k + 1)
+                out[k] = [b.position for b in bodies]
+        if free:
+            out[:] = self._straight(start, commands, substeps)
+            out[-1] = self.positions
+        return out
+
+    def _straight(
+        self, start: np.ndarray, commands: list[tuple[float, float]], k: int
+    ) -> np.ndarray:
+        """Positions after 1..k steps of free motion at the commands, ``(k, n, 2)``."""
+        steps = np.arange(1, k + 1)[:, None, None] * self.dt
+        return start[None] + steps * np.asarray(commands)[None]
+
+    def _capped(self, velocities: np.ndarray) -> list[tuple[float, float]]:
+        out = []
+        vmax = self.vmax
+        for v in velocities:
             vx, vy = float(v[0]), float(v[1])
             speed = math.hypot(vx, vy)
-            if speed > self.vmax:
-                vx, vy = vx * self.vmax / speed, vy * self.vmax / speed
-            self._commands[i] = (vx, vy)
+            if speed > vmax:
+                vx, vy = vx * vmax / speed, vy * vmax / speed
+            out.append((vx, vy))
+        return out
+
+    def _apply(self, commands: list[tuple[float, float]]) -> None:
+        for i, body in enumerate(self.bodies):
+            vx, vy = self._commands[i] = commands[i]
             if self._touching[i]:
                 # In contact: the command enters in pymunk's velocity phase, before the
                 # contact solver corrects it (set directly, it would push into the wall).
@@ -149,9 +200,6 @@ class World:
                     body.velocity_func = pymunk.Body.update_velocity
                     self._steered[i] = False
                 body.velocity = (vx, vy)  # no gravity, no damping: it stays the command
-        # Contacts found during this step are stamped with its end time.
-        self.t += self.dt
-        self.space.step(self.dt)
 
     def _velocity_func(self, i: int) -> object:
         def commanded(body: pymunk.Body, gravity: object, damping: float, dt: float) -> None:
