@@ -567,6 +567,8 @@ class AutoTAMPParallelEnv(ParallelEnv):
         status = (
             None if self._outcome is None else ("success" if self._outcome.success else "failed")
         )
+        if isinstance(self._control, VelocityControl) and self.agents and status is not None:
+            status = f"in progress, t={self._t:.1f} s"  # nothing has failed before the end
         positions = self.positions
         if trajectories is not None:  # show where the robots got to
             positions = np.array([tr[-1, :2] for tr in trajectories])

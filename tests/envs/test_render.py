@@ -95,3 +95,26 @@ def test_human_mode_and_no_mode() -> None:
     quiet.reset(seed=0)
     with pytest.warns(UserWarning, match="render_mode"):
         assert quiet.render() is None
+
+
+def test_a_velocity_frame_mid_episode_is_not_titled_failed(monkeypatch) -> None:
+    """Before its end a velocity episode has neither succeeded nor failed; at the end it has."""
+    import autotamp_envs.render as render
+
+    seen: list[str | None] = []
+    real = render.draw_frame
+
+    def spy(*args, **kwargs):
+        seen.append(kwargs.get("status"))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(render, "draw_frame", spy)
+    env = autotamp_envs.parallel_env("Wall", control="velocity", render_mode="rgb_array")
+    env.reset(seed=0)
+    env.step({a: np.zeros(2) for a in env.agents})
+    env.render()
+    assert seen[-1] is not None and seen[-1].startswith("in progress")
+    while env.agents:
+        env.step({a: np.zeros(2) for a in env.agents})
+    env.render()
+    assert seen[-1] == "failed"  # standing still never reaches the goals
