@@ -11,7 +11,7 @@ the evaluation of the deterministic policy on fresh episodes (``.json``);
 
     pip install -e ".[rl]"
     python examples/train_ppo.py --scenario HouseWorld1 --steps 60000 --seeds 0 1 2
-    python examples/train_ppo.py --scenario HouseWorld1 --plot docs/img
+    python examples/train_ppo.py --scenario HouseWorld1 --plot docs/images
 """
 
 from __future__ import annotations
