@@ -14,6 +14,7 @@ from collections.abc import Sequence
 BENCHMARKS = {
     "planner": ("agents.bench.planner", "the STL planner on each scenario's reference tasks"),
     "env": ("agents.bench.env", "simulation speed of the environments"),
+    "stl": ("agents.bench.stl", "STL robustness offline and online against baselines"),
 }
 
 

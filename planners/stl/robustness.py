@@ -181,7 +181,10 @@ class _Evaluator:
         if out is None:
             x0, x1, y0, y1 = self.boxes[region]
             x, y = self.sig.x[agent], self.sig.y[agent]
-            out = self.ops.min(np.stack([x - x0, x1 - x, y - y0, y1 - y]))
+            if self.ops.exact:
+                out = np.minimum(np.minimum(x - x0, x1 - x), np.minimum(y - y0, y1 - y))
+            else:
+                out = self.ops.min(np.stack([x - x0, x1 - x, y - y0, y1 - y]))
             self.margins[(region, agent)] = out
         return out
 

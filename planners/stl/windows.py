@@ -26,7 +26,7 @@ _NEG = -np.inf
 _POS = np.inf
 
 #: Largest block the until kernel scans right to left one offset at a time.
-_UNTIL_BLOCK = 32
+_UNTIL_BLOCK = 1024
 
 
 def window_reduce(values: np.ndarray, lo: np.ndarray, hi: np.ndarray, join: np.ufunc) -> np.ndarray:
