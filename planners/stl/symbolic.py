@@ -206,10 +206,17 @@ class _Symbolic:
         """``smax_i smin(psi[i], phi[j..i-1])`` over the window, O(window) nodes.
 
         The lifted ``lse(-k phi[j..i-1])`` is extended by one item per i, so each
-        term is a two-item log-sum-exp instead of a fresh i-j+1 item one.
+        term is a two-item log-sum-exp instead of a fresh i-j+1 item one. On SX
+        positions the chain and the terms are built by one CasADi scan and one
+        map each (the same expression, without a Python call per node).
         """
         lo, hi = self.window(node.interval)
         a, b = int(lo[j]), int(hi[j])
+        if isinstance(self.pos[0], ca.SX) and b - a > 1:
+            phis = [self.value(node.left, i, bound) for i in range(j, b - 1)]
+            psis = [self.value(node.right, i, bound) for i in range(a, b)]
+            if not any(isinstance(v, float) for v in phis + psis):
+                return self._until_scan(phis, psis, a - j)
         k = self.k
         inner: Value = -_INF  # lifted smax of -phi over an empty range
         terms: list[Value] = []
@@ -225,6 +232,53 @@ class _Symbolic:
                     # phi = -inf at i: no later term can contribute
                     break
         return self.smax(terms)
+
+    def _until_scan(self, phis: list[Any], psis: list[Any], skip: int) -> Value:
+        """The loop above for finite SX items: phis on [j, b-1), psis on [a, b), skip = a - j."""
+        k = self.k
+        neg_phi = -k * ca.vertcat(*phis)  # lifted -phi[j..b-2]
+        # chain[t] = lse(-k phi[j..j+t]): the inner item of the term at i = j + t + 1
+        chain = neg_phi[0]
+        if len(phis) > 1:
+            chain = ca.vertcat(chain, _scan(len(phis) - 1)(neg_phi[0], neg_phi[1:].T).T)
+        neg_psi = -k * ca.vertcat(*psis)
+        terms = []
+        if skip == 0:  # the term at i = j has no phi before it
+            terms.append(psis[0])
+            inner, last = chain[0:], neg_psi[1:]
+        else:
+            inner, last = chain[skip - 1 :], neg_psi
+        if last.numel():
+            terms.append(-_pairs(last.numel())(inner.T, last.T).T / k)
+        return ca.logsumexp(k * ca.vertcat(*terms)) / k
+
+
+def _pair_lse() -> ca.Function:
+    u, v = ca.SX.sym("u"), ca.SX.sym("v")
+    return ca.Function("lse2", [u, v], [ca.logsumexp(ca.vertcat(u, v))])
+
+
+_LSE2: list[ca.Function] = []
+_SCANS: dict[int, ca.Function] = {}
+_PAIRS: dict[int, ca.Function] = {}
+
+
+def _scan(n: int) -> ca.Function:
+    """``s -> lse(s, p_t)`` accumulated over n items (outputs every state)."""
+    if not _LSE2:
+        _LSE2.append(_pair_lse())
+    if n not in _SCANS:
+        _SCANS[n] = _LSE2[0].mapaccum("lse_scan", n)
+    return _SCANS[n]
+
+
+def _pairs(n: int) -> ca.Function:
+    """Elementwise two-item log-sum-exp over n pairs."""
+    if not _LSE2:
+        _LSE2.append(_pair_lse())
+    if n not in _PAIRS:
+        _PAIRS[n] = _LSE2[0].map("lse_pairs", "serial", n, [], [])
+    return _PAIRS[n]
 
 
 def _as_positions(positions: Any) -> list[Expr]:
