@@ -55,6 +55,9 @@ Value = float | ca.SX | ca.MX | ca.DM  # a float only ever holds +-inf
 
 _INF = math.inf
 
+#: Windows at least this long are built from shared block chains.
+_MIN_BLOCK = 4
+
 
 def _finite(items: list[Value]) -> list[Any] | float:
     """The expression items of a max; ``+inf`` if one item is ``+inf`` (absorbing),
@@ -101,6 +104,8 @@ class _Symbolic:
         self.margins: dict[tuple[str, int, int], Value] = {}
         self.windows: dict[Interval, tuple[np.ndarray, np.ndarray]] = {}
         self.suffixes: dict[tuple[int, int | None], dict[int, Value]] = {}
+        self.blocks: dict[Interval, int] = {}
+        self.chains: dict[tuple[int, int | None, bool], dict[int, Value]] = {}
 
     # smooth max/min of a list of values (floats only for +-inf)
     def smax(self, items: list[Value], counts: list[int] | None = None) -> Value:
@@ -199,8 +204,50 @@ class _Symbolic:
                 chain[i] = acc
             s = chain[a]
             return sign * s if isinstance(s, float) else sign * s / k
+        size = self.block_size(node.interval)
+        if size >= _MIN_BLOCK and b - a >= size:
+            # Disjoint pieces (suffix of a's block, whole blocks, prefix of b-1's
+            # block), each a lifted chain shared by every window that reads it:
+            # the same log-sum-exp in O(N) nodes for all samples, not O(N x window).
+            first, last = a // size, (b - 1) // size
+            items = [self.block_chain(node, bound, a, size, True)]
+            items += [
+                self.block_chain(node, bound, m * size, size, True) for m in range(first + 1, last)
+            ]
+            if last > first:
+                items.append(self.block_chain(node, bound, b - 1, size, False))
+            s = _lse(items)
+            return sign * s if isinstance(s, float) else sign * s / k
         vals = [self.value(node.arg, i, bound) for i in range(a, b)]
         return self.smax(vals) if sign > 0 else self.smin(vals)
+
+    def block_size(self, interval: Interval) -> int:
+        """The shortest window of this interval that ends before the last sample."""
+        if interval not in self.blocks:
+            lo, hi = self.window(interval)
+            inner = hi < self.n
+            self.blocks[interval] = int((hi - lo)[inner].min()) if inner.any() else 0
+        return self.blocks[interval]
+
+    def block_chain(
+        self, node: Finally | Globally, bound: int | None, i: int, size: int, suffix: bool
+    ) -> Value:
+        """Lifted lse of the operand over [i, end of i's block) or [start of i's block, i]."""
+        sign = 1.0 if isinstance(node, Finally) else -1.0
+        chain = self.chains.setdefault((id(node), bound, suffix), {})
+        if i in chain:
+            return chain[i]
+        start = (i // size) * size
+        steps = range(min(start + size, self.n) - 1, i - 1, -1) if suffix else range(start, i + 1)
+        acc: Value = -_INF
+        for m in steps:
+            if m in chain:
+                acc = chain[m]
+                continue
+            v = self.value(node.arg, m, bound)
+            acc = _lse([acc, sign * self.k * v if not isinstance(v, float) else sign * v])
+            chain[m] = acc
+        return acc
 
     def until(self, node: Until, j: int, bound: int | None) -> Value:
         """``smax_i smin(psi[i], phi[j..i-1])`` over the window, O(window) nodes.

@@ -226,3 +226,39 @@ def test_sharpness_may_be_a_symbol(kind: type) -> None:
         assert float(fn(xy, sharp)) == pytest.approx(ref, abs=1e-9)
     with pytest.raises(TypeError, match="scalar"):
         casadi_robustness(f, [p], times, REGIONS, sharpness=kind.sym("k", 2))
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "G[0,2] (enter(A) -> F[0,1.5] enter(B))",
+        "F[0.3,2.7] enter(A) & G[1,3] !enter(B)",
+        "G[0,5] (F[0,0.5] enter(A) | G[0,0.7] enter(B))",
+        "G[0,2] (!enter(B) U[0,1] enter(A))",
+    ],
+)
+@pytest.mark.parametrize("uneven", [False, True])
+def test_long_windows_equal_the_numpy_value(text: str, uneven: bool) -> None:
+    boxes = {"A": [0.0, 1.0, 0.0, 1.0], "B": [1.5, 3.0, 0.0, 1.0]}
+    rng = np.random.default_rng(7)
+    n = 60
+    steps = rng.uniform(0.02, 0.2, n - 1) if uneven else np.full(n - 1, 0.1)
+    t = np.concatenate([[0.0], np.cumsum(steps)])
+    tr = np.column_stack([rng.uniform(-1, 3, n), rng.uniform(-1, 2, n), t])
+    p = ca.SX.sym("p", n, 2)
+    rho = casadi_robustness(text, [p], t, boxes, sharpness=10.0)
+    value = float(ca.Function("rho", [p], [rho])(tr[:, :2]))
+    assert value == pytest.approx(smooth_robustness(text, tr, boxes, sharpness=10.0), abs=1e-10)
+
+
+def test_bounded_windows_grow_linearly_in_nodes() -> None:
+    """A window of half the horizon costs O(N) nodes in all, not O(N x window)."""
+    boxes = {"A": [0.0, 1.0, 0.0, 1.0]}
+
+    def nodes(n: int) -> int:
+        p = ca.SX.sym("p", n, 2)
+        text = f"G[0,{0.05 * n}] enter(A)"
+        rho = casadi_robustness(text, [p], np.arange(n) * 0.1, boxes, sharpness=10.0)
+        return ca.Function("rho", [p], [rho]).n_nodes()
+
+    assert nodes(400) < 2.6 * nodes(200)
