@@ -257,7 +257,7 @@ def test_bounded_windows_grow_linearly_in_nodes() -> None:
 
     def nodes(n: int) -> int:
         p = ca.SX.sym("p", n, 2)
-        text = f"G[0,{0.05 * n}] enter(A)"
+        text = f"G F[0,{0.05 * n}] enter(A)"
         rho = casadi_robustness(text, [p], np.arange(n) * 0.1, boxes, sharpness=10.0)
         return ca.Function("rho", [p], [rho]).n_nodes()
 
