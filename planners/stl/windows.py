@@ -28,6 +28,9 @@ _POS = np.inf
 #: Largest block the until kernel scans right to left one offset at a time.
 _UNTIL_BLOCK = 1024
 
+#: Longest signal whose unbounded until is one doubling scan rather than blocks.
+_SCAN_LIMIT = 4096
+
 
 def window_reduce(values: np.ndarray, lo: np.ndarray, hi: np.ndarray, join: np.ufunc) -> np.ndarray:
     """``join``-reduce of ``values[lo_k:hi_k]`` for every k (``-inf`` where the range is empty).
@@ -127,12 +130,16 @@ def _until_ranges(
     live = size > 0
     if n == 0 or not live.any():
         return u, m
-    one = live & (size == 1)
+    tail = live & (hi >= n)
+    if tail.any():  # ranges to the end: one suffix scan serves them all
+        su, sm = _suffix_products(phi, psi)
+        u[tail], m[tail] = su[lo[tail]], sm[lo[tail]]
+    one = live & ~tail & (size == 1)
     u[one], m[one] = psi[lo[one]], phi[lo[one]]
-    rest = live & (size > 1)
+    rest = live & ~tail & (size > 1)
     if not rest.any():
         return u, m
-    b = int(min(_UNTIL_BLOCK, max(2, (size[rest & (hi < n)]).min(initial=n))))
+    b = int(min(_UNTIL_BLOCK, max(2, size[rest].min())))
     nb = -(-n // b)
     ppsi = np.full(nb * b, _NEG)
     ppsi[:n] = psi
@@ -158,6 +165,39 @@ def _until_ranges(
     ru[two], rm[two] = _combine(ru[two], rm[two], p_u[r_hi[two] - 1], p_m[r_hi[two] - 1])
     u[rest], m[rest] = ru, rm
     return u, m
+
+
+def _suffix_products(phi: np.ndarray, psi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The until monoid over ``[j, n)`` for every j (the unbounded until from j).
+
+    Short signals: a doubling scan over clamp functions (``u_j = max(psi_j,
+    min(phi_j, u_{j+1}))`` is the clamp of ``u_{j+1}`` into ``[psi_j,
+    max(psi_j, phi_j)]``, and clamps compose into clamps), log2(n) numpy steps.
+    Long ones: suffixes within blocks, then the same on the block totals.
+    """
+    n = len(phi)
+    m = np.minimum.accumulate(phi[::-1])[::-1]
+    if n <= _SCAN_LIMIT:
+        low, high = psi.copy(), np.maximum(psi, phi)
+        step = 1
+        while step < n:  # C_j <- C_j o C_{j+step}
+            l2, h2, l1, h1 = low[step:], high[step:], low[:-step], high[:-step]
+            low = np.concatenate([np.minimum(np.maximum(l2, l1), h1), low[n - step :]])
+            high = np.concatenate([np.minimum(np.maximum(h2, l1), h1), high[n - step :]])
+            step *= 2
+        return low, m  # clip(-inf, low, high) = low
+    b = _UNTIL_BLOCK
+    nb = -(-n // b)
+    ppsi = np.full(nb * b, _NEG)
+    ppsi[:n] = psi
+    pphi = np.full(nb * b, _POS)
+    pphi[:n] = phi
+    s_u, s_m = _block_suffix(ppsi.reshape(nb, b), pphi.reshape(nb, b))
+    t_u, t_m = _suffix_products(s_m[::b], s_u[::b])  # over the blocks after each block
+    after_u = np.append(t_u[1:], _NEG)[np.arange(nb * b) // b]
+    after_m = np.append(t_m[1:], _POS)[np.arange(nb * b) // b]
+    u, _ = _combine(s_u, s_m, after_u, after_m)
+    return u[:n], m
 
 
 def _block_prefix(psi: np.ndarray, phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
