@@ -53,8 +53,15 @@ class Interval:
 ALWAYS = Interval()
 
 
-def format_number(x: float) -> str:
-    """Shortest text that reads back as exactly ``x`` (``inf`` for infinity)."""
+def format_number(x: float, digits: int | None = None) -> str:
+    """A number as text: by default the shortest that reads back as exactly ``x``.
+
+    With ``digits``, as people write it instead: rounded to at most that many
+    decimals, no trailing zeros, no ``-0`` (six significant digits, as ``:g``).
+    ``inf`` either way for infinity.
+    """
+    if digits is not None:
+        return f"{round(float(x), digits) + 0.0:g}"
     if x == INF:
         return "inf"
     if float(x).is_integer() and abs(x) < 1e15:
