@@ -1,0 +1,283 @@
+"""The benchmark's 1,400 test cases: instruction, reference STL, starts, goals, time limit.
+
+The cases are data (``data/dataset.json``), generated once from one seed by
+:mod:`autotamp_envs.dataset.build` and committed, so every machine runs the
+same benchmark and no run recomputes a time limit. This module only reads
+that file; docs/dataset.md documents every reference formula and how each
+ambiguous phrase was read.
+
+>>> from autotamp_envs import dataset
+>>> cases = dataset.load("Wall")            # 300 cases
+>>> cases[0].id, cases[0].time_limit
+('Wall/i1/t01/p01/s1', 5.0)
+>>> env.reset(options={"case": "Wall/i1/t01/p01/s1"})   # or {"case": 0}
+
+Scenarios of one dataset group (``Scenario.dataset_group``: HouseWorld1 and
+HouseWorld2) share their cases. A registered scenario whose group is not in
+the package's file reads its own (``Scenario.dataset_file``); without one,
+and without a hard time limit (nothing to plan), its cases are built in
+memory from its instruction files and start draws.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from autotamp_envs.geometry import Point
+from autotamp_envs.registry import get_scenario, scenario_class, scenario_names
+from autotamp_envs.scenario import Scenario, Task, load_data
+
+#: The file the built-in cases are read from (under ``autotamp_envs/data``).
+DATA_FILE = "dataset.json"
+
+
+def groups() -> dict[str, tuple[str, ...]]:
+    """Dataset group -> its registered scenarios, in registration order."""
+    out: dict[str, list[str]] = {}
+    for name in scenario_names():
+        out.setdefault(scenario_class(name).group(), []).append(name)
+    return {g: tuple(names) for g, names in out.items()}
+
+
+def group_scenario(group: str) -> Scenario:
+    """The scenario whose geometry and limits a group's cases are built on: its first
+    member with a hard time limit, else its first member."""
+    members = groups().get(group)
+    if not members:
+        raise ValueError(f"unknown dataset group {group!r}; groups: {', '.join(groups())}")
+    limited = [n for n in members if scenario_class(n).hard_time_limit]
+    return get_scenario((limited or list(members))[0])
+
+
+@dataclass(frozen=True)
+class Case:
+    """One test case; ``task`` is the :class:`~autotamp_envs.scenario.Task` an env runs.
+
+    ``id`` is stable (``"ChipsChallenge/i1/t01/p07/s3"``: instance, task,
+    paraphrase and start draw, all counted from 1); ``index`` is the position
+    in :func:`load`'s list, what ``reset(options={"case": index})`` takes.
+    ``instance`` is the 0-based instance index (as ``Task.instance`` and the
+    envs' ``instance=`` keyword), ``instance_name`` its name.
+    ``time_limit`` is the stored hard limit (``None`` without one);
+    ``limit_info`` says where it came from (reference duration at 0.8 vmax,
+    the source's limit, which reference plan gave the duration).
+    """
+
+    id: str
+    scenario: str
+    index: int
+    instance: int
+    instance_name: str
+    task_number: int
+    paraphrase: int
+    draw: int
+    instruction: str
+    base_instruction: str
+    reference_stl: str
+    starts: tuple[Point, ...]
+    goals: tuple[Point, ...] | None
+    goal_regions: tuple[str, ...] | None
+    time_limit: float | None
+    limit_info: dict[str, Any] | None
+    task: Task
+
+
+def _points(raw: Sequence[Sequence[float]] | None) -> tuple[Point, ...] | None:
+    if raw is None:
+        return None
+    return tuple((float(p[0]), float(p[1])) for p in raw)
+
+
+_GROUP_DATA: dict[str, dict[str, Any]] = {}
+_CASES: dict[str, tuple[Case, ...]] = {}
+_IDS: dict[str, dict[str, int]] = {}
+
+
+def group_data(group: str) -> dict[str, Any]:
+    """The stored (or, where nothing needs planning, freshly drawn) tasks and cases of a group."""
+    if group in _GROUP_DATA:
+        return _GROUP_DATA[group]
+    sc = group_scenario(group)
+    own = next(
+        (scenario_class(n).dataset_file for n in groups()[group] if scenario_class(n).dataset_file),
+        None,
+    )
+    if own is not None:
+        stored = json.loads(Path(own).read_text(encoding="utf-8"))["groups"]
+    else:
+        stored = load_data(DATA_FILE)["groups"]
+    if group in stored:
+        data = stored[group]
+    elif sc.hard_time_limit:
+        raise ValueError(
+            f"no stored cases for {group!r}: its time limits need planning; build them with "
+            f"`autotamp dataset --build --scenario {sc.name} --path FILE` and set "
+            f"{type(sc).__name__}.dataset_file = FILE"
+        )
+    else:
+        from autotamp_envs.dataset.build import skeleton
+
+        data = skeleton(group)
+    _GROUP_DATA[group] = data
+    return data
+
+
+def forget(scenario: str) -> None:
+    """Drop what was read or drawn for a scenario (it was unregistered or redefined)."""
+    _CASES.pop(scenario, None)
+    _IDS.pop(scenario, None)
+    _GROUP_DATA.clear()
+
+
+def _cases(scenario: str) -> tuple[Case, ...]:
+    if scenario in _CASES:
+        return _CASES[scenario]
+    sc = get_scenario(scenario)
+    group = group_data(type(sc).group())
+    tasks = {t["task"]: t for t in group["tasks"]}
+    out: list[Case] = []
+    for index, raw in enumerate(group["cases"]):
+        t = tasks[raw["task"]]
+        inst = sc.instances[raw["instance"]]
+        limit = raw.get("limits", {}).get(scenario)
+        time_limit = None if limit is None else float(limit["time_limit"])
+        cid = f"{scenario}/{raw['key']}"
+        instruction = t["paraphrases"][raw["paraphrase"] - 1]
+        formula = t["reference_stl"][inst.name]
+        starts = _points(raw["starts"]) or ()
+        goals = _points(raw.get("goals"))
+        task = Task(
+            instruction=instruction,
+            formula=formula,
+            starts=starts,
+            instance=raw["instance"],
+            goals=goals,
+            goal_regions=inst.goal_regions,
+            time_limit=time_limit,
+            case=index,
+            extra={"id": cid},
+        )
+        out.append(
+            Case(
+                id=cid,
+                scenario=scenario,
+                index=index,
+                instance=raw["instance"],
+                instance_name=inst.name,
+                task_number=raw["task"],
+                paraphrase=raw["paraphrase"],
+                draw=raw["draw"],
+                instruction=instruction,
+                base_instruction=t["base_instruction"],
+                reference_stl=formula,
+                starts=starts,
+                goals=goals,
+                goal_regions=inst.goal_regions,
+                time_limit=time_limit,
+                limit_info=None if limit is None else dict(limit),
+                task=task,
+            )
+        )
+    _CASES[scenario] = tuple(out)
+    return _CASES[scenario]
+
+
+def load(scenario: str) -> list[Case]:
+    """The cases of one scenario, in index order (a fresh list; the cases are immutable)."""
+    return list(_cases(scenario))
+
+
+def _ids(scenario: str) -> dict[str, int]:
+    if scenario not in _IDS:
+        _IDS[scenario] = {c.id: c.index for c in _cases(scenario)}
+    return _IDS[scenario]
+
+
+def get(case: str) -> Case:
+    """The case with this id, in any scenario (the id starts with the scenario's name)."""
+    scenario = case.split("/", 1)[0]
+    if scenario not in scenario_names():
+        raise ValueError(
+            f"no dataset case {case!r}: an id starts with a scenario name "
+            f"({', '.join(scenario_names())}), e.g. 'Wall/i1/t01/p01/s1'"
+        )
+    return case_for(scenario, case)
+
+
+def case_for(scenario: str, key: int | str) -> Case:
+    """A case of ``scenario`` by index (``int`` or digits) or by id; ``ValueError`` otherwise.
+
+    This is what ``reset(options={"case": key})`` calls.
+    """
+    cases = _cases(scenario)
+    if isinstance(key, str) and not key.strip().isdigit():
+        idx = _ids(scenario).get(key.strip())
+        if idx is None:
+            raise ValueError(
+                f"{scenario} has no dataset case {key!r}; ids look like "
+                f"{cases[0].id!r} (instance, task, paraphrase, start draw, from 1)"
+            )
+        return cases[idx]
+    try:
+        if isinstance(key, bool):
+            raise TypeError
+        idx = int(key)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"a dataset case is an index 0..{len(cases) - 1} or an id, got {key!r}"
+        ) from None
+    if not 0 <= idx < len(cases):
+        raise ValueError(f"{scenario} has dataset cases 0..{len(cases) - 1}, got {key!r}")
+    return cases[idx]
+
+
+def counts() -> dict[str, int]:
+    """Number of cases per scenario."""
+    return {name: len(_cases(name)) for name in scenario_names()}
+
+
+def total() -> int:
+    """Number of distinct cases: 1,400 (HouseWorld1 and HouseWorld2 share their 200)."""
+    return sum(len(_cases(members[0])) for members in groups().values())
+
+
+def _limit_text(case: Case) -> str:
+    if case.time_limit is None:
+        return "none (no hard limit)"
+    info = case.limit_info or {}
+    parts = []
+    if info.get("reference_duration") is not None:
+        parts.append(
+            f"reference plan ({info.get('reference', '?')}) lasts "
+            f"{info['reference_duration']:g} s at 0.8 vmax"
+        )
+    if info.get("source_limit") is not None:
+        parts.append(f"source limit {info['source_limit']:g} s")
+    tail = f" ({'; '.join(parts)}; the larger is kept)" if parts else ""
+    return f"{case.time_limit:g} s{tail}"
+
+
+def describe_case(case: Case) -> str:
+    """The text ``autotamp dataset --case ID`` prints."""
+
+    def pts(ps: Sequence[Point] | None) -> str:
+        return "none" if ps is None else ", ".join(f"({p[0]:g}, {p[1]:g})" for p in ps)
+
+    lines = [
+        f"case {case.id} (index {case.index} of {case.scenario})",
+        f"instance: {case.instance_name}; task {case.task_number}, paraphrase "
+        f"{case.paraphrase}, start draw {case.draw}",
+        f"instruction: {case.instruction}",
+        f"base instruction: {case.base_instruction}",
+        f"reference STL: {case.reference_stl}",
+        f"starts: {pts(case.starts)}",
+        f"goals: {pts(case.goals)}",
+    ]
+    if case.goal_regions is not None:
+        lines.append("goal regions: " + ", ".join(case.goal_regions))
+    lines.append(f"time limit: {_limit_text(case)}")
+    return "\n".join(lines)
