@@ -22,8 +22,7 @@ import numpy as np
 
 from planners import PlanResult
 from planners.planning.geometry import interpolate
-from planners.planning.spec import conjuncts
-from planners.stl import Formula, robustness_of_parts, state_sequence, to_infix
+from planners.stl import Formula, conjuncts, robustness_of_parts, state_sequence, to_infix
 
 Visit = list  # [label, entry time, exit time]
 
@@ -97,7 +96,7 @@ def unmet_parts(
     """The top-level conjuncts of ``formula`` that the planner's best attempt does not satisfy."""
     if not result.waypoints:
         return []
-    parts = conjuncts(formula)
+    parts = conjuncts(formula, split_each_agent=True)
     end = max(float(w[-1, 2]) for w in result.waypoints)
     times = np.unique(np.append(np.arange(0.0, end, 0.01), end))
     dense = [np.column_stack([interpolate(w, times), times]) for w in result.waypoints]
