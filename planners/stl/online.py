@@ -125,8 +125,9 @@ class OnlineMonitor:
     ``samples`` is the new part of the trajectory: a ``(k, 3)`` array of
     ``(x, y, t)`` rows for one robot, or a list of such arrays (one per robot,
     ``n_agents`` of them, on equal times). Times continue strictly after the
-    last sample. The result equals ``robustness(formula, everything so far,
-    regions)``.
+    last sample. The result is the robustness at the first sample of
+    everything so far: ``robustness(formula, everything so far, regions)``
+    for a trajectory that starts at ``t = 0``, and that at ``t = t_0`` otherwise.
     """
 
     def __init__(self, formula: Formula | str, regions: RegionMap, *, n_agents: int = 1) -> None:
