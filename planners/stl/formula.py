@@ -107,25 +107,19 @@ class Formula:
 
     def regions(self) -> frozenset[str]:
         """Names of the regions the formula mentions."""
-        return frozenset(n.region for n in self.walk() if isinstance(n, (Enter, NotEnter)))
+        return _facts(self)[0]
 
     def agents(self) -> frozenset[int]:
         """Agent indices named explicitly by indexed predicates."""
-        return frozenset(
-            n.agent for n in self.walk() if isinstance(n, (Enter, NotEnter)) and n.agent is not None
-        )
+        return _facts(self)[1]
 
     def propositions(self) -> frozenset[str]:
         """Names of placeholder propositions (``prop_1``) still to be substituted."""
-        return frozenset(n.name for n in self.walk() if isinstance(n, Prop))
+        return _facts(self)[2]
 
     def depth(self) -> int:
         """Height of the tree (a predicate has depth 1)."""
-        heights: dict[int, int] = {}
-        for node in postorder(self):
-            kids = node.children()
-            heights[id(node)] = 1 + max((heights[id(c)] for c in kids), default=0)
-        return heights[id(self)]
+        return _facts(self)[3]
 
     def __str__(self) -> str:
         from planners.stl.printer import to_infix
@@ -270,6 +264,48 @@ class Until(Formula):
 # --- structure shared by the evaluators ------------------------------------------
 
 
+_Facts = tuple[frozenset, frozenset, frozenset, int]  # regions, agents, props, depth
+
+
+def _facts(root: Formula) -> _Facts:
+    """Regions, agents, placeholders and depth of a node, computed once per node.
+
+    Formulas are immutable, so the facts are kept on each node (outside its
+    fields: equality, hashing and printing ignore them); evaluators ask for
+    them on every call, and a shared subtree is visited once.
+    """
+    done = getattr(root, "_facts", None)
+    if done is not None:
+        return done
+    stack = [root]
+    while stack:
+        node = stack[-1]
+        if getattr(node, "_facts", None) is not None:
+            stack.pop()
+            continue
+        kids = node.children()
+        pending = [c for c in kids if getattr(c, "_facts", None) is None]
+        if pending:
+            stack.extend(pending)
+            continue
+        if isinstance(node, (Enter, NotEnter)):
+            agents = frozenset() if node.agent is None else frozenset([node.agent])
+            facts: _Facts = (frozenset([node.region]), agents, frozenset(), 1)
+        elif isinstance(node, Prop):
+            facts = (frozenset(), frozenset(), frozenset([node.name]), 1)
+        else:
+            parts = [c._facts for c in kids]  # type: ignore[attr-defined]
+            facts = (
+                frozenset().union(*(p[0] for p in parts)),
+                frozenset().union(*(p[1] for p in parts)),
+                frozenset().union(*(p[2] for p in parts)),
+                1 + max((p[3] for p in parts), default=0),
+            )
+        object.__setattr__(node, "_facts", facts)
+        stack.pop()
+    return root._facts  # type: ignore[attr-defined]
+
+
 def postorder(root: Formula) -> list[Formula]:
     """Distinct nodes, each after all of its children (iterative, by identity)."""
     out: list[Formula] = []
@@ -299,14 +335,20 @@ def chain_operands(node: Formula) -> list[tuple[Formula, int]]:
     cls = type(node)
     leaves: dict[int, Formula] = {}
     chain: set[int] = set()
+    shared = False
     stack = [node]
     while stack:
         cur = stack.pop()
         if type(cur) is not cls:
+            shared = shared or id(cur) in leaves
             leaves.setdefault(id(cur), cur)
         elif id(cur) not in chain:
             chain.add(id(cur))
             stack.extend((cur.right, cur.left))  # type: ignore[attr-defined]
+        else:
+            shared = True
+    if not shared:  # a plain tree: every operand once
+        return [(leaf, 1) for leaf in leaves.values()]
     counts = {id(node): 1}
     leaf_counts = dict.fromkeys(leaves, 0)
     inner = [n for n in postorder(node) if id(n) in chain and type(n) is cls]

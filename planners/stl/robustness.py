@@ -30,6 +30,7 @@ four half-planes included) replaced by log-sum-exp at sharpness ``k``:
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping, Sequence
 
@@ -96,22 +97,22 @@ class _Ops:
     def lower(self, acc: np.ndarray) -> np.ndarray:
         return acc if self.exact else acc / self.k
 
-    def max(self, stack: np.ndarray, counts: Sequence[int] | None = None) -> np.ndarray:
-        """Max along axis 0 of an (m, N) stack; row i counted ``counts[i]`` times.
+    def max(self, items: Sequence[np.ndarray], counts: Sequence[int] | None = None) -> np.ndarray:
+        """Elementwise max of equally long signals; item i counted ``counts[i]`` times.
 
         Counts matter only to the smooth max (``log(sum(c_i exp(k v_i))) / k``).
         """
-        if len(stack) == 1 and (self.exact or counts is None or counts[0] == 1):
-            return stack[0]  # exactly the item, as the symbolic form has it
+        if len(items) == 1 and (self.exact or counts is None or counts[0] == 1):
+            return items[0]  # exactly the item, as the symbolic form has it
         if self.exact:
-            return stack.max(axis=0)
-        lifted = stack * self.k
+            return functools.reduce(np.maximum, items)
+        lifted = np.stack(items) * self.k
         if counts is not None and any(c != 1 for c in counts):
             lifted = lifted + np.log(np.asarray(counts, dtype=float))[:, None]
         return np.logaddexp.reduce(lifted, axis=0) / self.k
 
-    def min(self, stack: np.ndarray, counts: Sequence[int] | None = None) -> np.ndarray:
-        return -self.max(-stack, counts)
+    def min(self, items: Sequence[np.ndarray], counts: Sequence[int] | None = None) -> np.ndarray:
+        return -self.max([-v for v in items], counts)
 
 
 # --- the evaluator ---------------------------------------------------------------
@@ -147,23 +148,23 @@ class _Evaluator:
         if isinstance(node, (Enter, NotEnter)):
             agent = node.agent if node.agent is not None else bound
             agents = range(self.sig.n_agents) if agent is None else [agent]
-            inside = ops.max(np.stack([self.margin(node.region, i) for i in agents]))
+            inside = ops.max([self.margin(node.region, i) for i in agents])
             return inside if isinstance(node, Enter) else -inside
         if isinstance(node, Not):
             return -self.eval(node.arg, bound)
         if isinstance(node, (And, Or)):
             parts = chain_operands(node)
-            stack = np.stack([self.eval(c, bound) for c, _ in parts])
+            items = [self.eval(c, bound) for c, _ in parts]
             counts = [m for _, m in parts]
-            return ops.min(stack, counts) if isinstance(node, And) else ops.max(stack, counts)
+            return ops.min(items, counts) if isinstance(node, And) else ops.max(items, counts)
         if isinstance(node, Implies):
             a, b = self.eval(node.left, bound), self.eval(node.right, bound)
-            return ops.max(np.stack([-a, b]))
+            return ops.max([-a, b])
         if isinstance(node, Equiv):
             a, b = self.eval(node.left, bound), self.eval(node.right, bound)
-            return ops.min(np.stack([ops.max(np.stack([-a, b])), ops.max(np.stack([a, -b]))]))
+            return ops.min([ops.max([-a, b]), ops.max([a, -b])])
         if isinstance(node, EachAgent):
-            return ops.min(np.stack([self.eval(node.arg, i) for i in range(self.sig.n_agents)]))
+            return ops.min([self.eval(node.arg, i) for i in range(self.sig.n_agents)])
         if isinstance(node, Finally):
             return self.window_max(self.eval(node.arg, bound), node.interval)
         if isinstance(node, Globally):
@@ -181,10 +182,7 @@ class _Evaluator:
         if out is None:
             x0, x1, y0, y1 = self.boxes[region]
             x, y = self.sig.x[agent], self.sig.y[agent]
-            if self.ops.exact:
-                out = np.minimum(np.minimum(x - x0, x1 - x), np.minimum(y - y0, y1 - y))
-            else:
-                out = self.ops.min(np.stack([x - x0, x1 - x, y - y0, y1 - y]))
+            out = self.ops.min([x - x0, x1 - x, y - y0, y1 - y])
             self.margins[(region, agent)] = out
         return out
 

@@ -20,6 +20,8 @@ the min of its left operand there.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 _NEG = -np.inf
@@ -29,7 +31,7 @@ _POS = np.inf
 _UNTIL_BLOCK = 1024
 
 #: Longest signal whose unbounded until is one doubling scan rather than blocks.
-_SCAN_LIMIT = 4096
+_SCAN_LIMIT = 1 << 16
 
 
 def window_reduce(values: np.ndarray, lo: np.ndarray, hi: np.ndarray, join: np.ufunc) -> np.ndarray:
@@ -37,32 +39,31 @@ def window_reduce(values: np.ndarray, lo: np.ndarray, hi: np.ndarray, join: np.u
 
     ``join`` is ``np.maximum`` or ``np.logaddexp`` (on lifted values); both
     treat ``-inf`` as neutral. Ranges ending at ``len(values)`` read one
-    suffix scan, so unbounded windows cost a single pass.
+    suffix scan, so unbounded windows cost a single pass. Every case is a
+    full-length gather and an ``np.where`` (no boolean indexing): the cost is a
+    handful of passes over the signal.
     """
     v = np.asarray(values, dtype=float)
     lo = np.asarray(lo, dtype=np.intp)
     hi = np.asarray(hi, dtype=np.intp)
     n = len(v)
-    out = np.full(len(lo), _NEG)
     size = hi - lo
-    live = size > 0
-    if n == 0 or not live.any():
-        return out
-    tail = live & (hi >= n)
-    if tail.any():
-        suffix = join.accumulate(v[::-1])[::-1]
-        out[tail] = suffix[lo[tail]]
-    one = live & ~tail & (size == 1)
-    out[one] = v[lo[one]]
-    rest = live & ~tail & (size > 1)
-    if rest.any():
-        out[rest] = _blocked(v, lo[rest], hi[rest], join)
-    return out
+    if n == 0 or len(lo) == 0:
+        return np.full(len(lo), _NEG)
+    first = np.minimum(lo, n - 1)  # a valid index even for empty ranges
+    tail = hi >= n
+    out = join.accumulate(v[::-1])[::-1][first]  # right for every range that reaches the end
+    inner = ~tail & (size > 1)
+    if inner.any():
+        blocked = _blocked(v, lo, hi, join, int(size[inner].min()))
+        out = np.where(inner, blocked, out)
+    out = np.where(~tail & (size == 1), v[first], out)
+    return np.where(size > 0, out, _NEG)
 
 
-def _blocked(v: np.ndarray, lo: np.ndarray, hi: np.ndarray, join: np.ufunc) -> np.ndarray:
-    """Ranges of length >= 2 that end before the last sample."""
-    b = max(2, int((hi - lo).min()))
+def _blocked(v: np.ndarray, lo: np.ndarray, hi: np.ndarray, join: np.ufunc, b: int) -> np.ndarray:
+    """Ranges with blocks of size b (>= 2) no longer than the range (others: garbage)."""
+    b = max(2, b)
     n = len(v)
     nb = -(-n // b)
     padded = np.full(nb * b, _NEG)
@@ -70,14 +71,18 @@ def _blocked(v: np.ndarray, lo: np.ndarray, hi: np.ndarray, join: np.ufunc) -> n
     blocks = padded.reshape(nb, b)
     prefix = join.accumulate(blocks, axis=1).ravel()
     suffix = join.accumulate(blocks[:, ::-1], axis=1)[:, ::-1].ravel()
-    first, last = lo // b, (hi - 1) // b
-    out = suffix[lo]  # [lo, end of its block): the whole range when it is one block
-    two = first < last
-    out[two] = join(out[two], prefix[hi[two] - 1])
-    middle = two & (last - first >= 2)
-    if middle.any():
-        inner = window_reduce(suffix[::b], first[middle] + 1, last[middle], join)
-        out[middle] = join(out[middle], inner)
+    lo_c = np.minimum(lo, n - 1)
+    end = np.clip(hi - 1, 0, n - 1)
+    first, last = lo_c // b, end // b
+    out = suffix[lo_c]  # [lo, end of its block): the whole range when it is one block
+    out = join(out, np.where(first < last, prefix[end], _NEG))
+    gap = last - first
+    totals = suffix[::b]
+    out = join(out, np.where(gap == 2, totals[np.minimum(first + 1, nb - 1)], _NEG))
+    wide = gap > 2
+    if wide.any():
+        inner = window_reduce(totals, first[wide] + 1, last[wide], join)
+        out[wide] = join(out[wide], inner)
     return out
 
 
@@ -106,8 +111,10 @@ def until(
     phi = np.asarray(phi, dtype=float)
     psi = np.asarray(psi, dtype=float)
     ks = np.asarray(ks, dtype=np.intp)
-    before = window_min(phi, ks, lo)
-    return np.minimum(before, _until_ranges(phi, psi, np.asarray(lo), np.asarray(hi))[0])
+    u = _until_ranges(phi, psi, np.asarray(lo), np.asarray(hi))[0]
+    if np.array_equal(ks, lo):  # windows starting at 0: nothing of phi before them
+        return u
+    return np.minimum(window_min(phi, ks, lo), u)
 
 
 def _combine(
@@ -186,7 +193,7 @@ def _suffix_products(phi: np.ndarray, psi: np.ndarray) -> tuple[np.ndarray, np.n
             high = np.concatenate([np.minimum(np.maximum(h2, l1), h1), high[n - step :]])
             step *= 2
         return low, m  # clip(-inf, low, high) = low
-    b = _UNTIL_BLOCK
+    b = min(_UNTIL_BLOCK, max(64, int(math.sqrt(n))))
     nb = -(-n // b)
     ppsi = np.full(nb * b, _NEG)
     ppsi[:n] = psi
