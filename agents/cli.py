@@ -8,12 +8,16 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
 BENCHMARKS = {
     "planner": ("agents.bench.planner", "the STL planner on each scenario's reference tasks"),
     "env": ("agents.bench.env", "simulation speed of the environments"),
+    "limits": ("agents.bench.limits", "the planner's time and memory on very large problems"),
+    "report": ("agents.bench.report", "time to write the report site of a run"),
     "stl": ("agents.bench.stl", "STL robustness offline and online against baselines"),
 }
 
@@ -37,11 +41,29 @@ def _stl_check(args: argparse.Namespace) -> int:
     return 0
 
 
+class _Parser(argparse.ArgumentParser):
+    """A parser whose epilog may be computed only when its help is shown.
+
+    ``eval --help`` lists the registered methods and scenarios; importing the
+    registries for every command would slow down all of them.
+    """
+
+    def __init__(self, *args: Any, epilog_source: Callable[[], str] | None = None, **kw: Any):
+        super().__init__(*args, **kw)
+        self.epilog_source = epilog_source
+
+    def format_help(self) -> str:
+        if self.epilog_source is not None:
+            self.epilog = self.epilog_source()
+        return super().format_help()
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="autotamp",
         description="AutoTAMP benchmark: environments, STL planner and LLM planning methods.",
     )
+    parser.add_argument("--version", action="version", version=_version())
     commands = parser.add_subparsers(dest="command", metavar="COMMAND")
 
     stl = commands.add_parser("stl", help="the STL language")
@@ -62,20 +84,36 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--form", choices=("auto", "infix", "preorder"), default="auto")
     check.set_defaults(run=_stl_check)
 
-    from agents.eval.command import add_eval_arguments
+    from agents.eval.command import add_eval_arguments, choices_text
 
     evaluate = commands.add_parser(
         "eval",
         help="run methods on dataset cases and print the paper's tables",
         description="Runs every (method, case) pair, in parallel, resumably: rerun the same "
-        "command to continue. Without --llm only the oracle (no LLM) can run.",
+        "command to continue. Without --llm only the oracle (no LLM) can run. Writes "
+        "OUT/results.jsonl, OUT/episodes/, the tables and the report site OUT/index.html.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog_source=choices_text,
     )
     add_eval_arguments(evaluate)
     evaluate.set_defaults(run=_eval)
 
-    report = commands.add_parser("report", help="the tables and pictures of a results directory")
-    report.add_argument("directory", help="the --out directory of an eval run")
-    report.add_argument("--no-pictures", action="store_true")
+    report = commands.add_parser(
+        "report",
+        help="the tables and the report site of a run, or several runs compared",
+        description="With one directory: writes its tables and DIR/index.html (a page per "
+        "pair). With several: also writes each run's site and, in --out, one page comparing "
+        "them (success rates side by side, head to head, the cases where they disagree).",
+    )
+    report.add_argument("directories", nargs="+", metavar="DIR", help="--out directories of runs")
+    report.add_argument(
+        "--out",
+        default="runs/compare",
+        help="where the comparison of several runs goes (default: %(default)s)",
+    )
+    report.add_argument(
+        "--no-pictures", action="store_true", help="skip drawing the episodes' pictures"
+    )
     report.set_defaults(run=_report)
 
     dataset = commands.add_parser("dataset", help="the benchmark's test cases")
@@ -98,7 +136,16 @@ def _eval(args: argparse.Namespace) -> int:
 def _report(args: argparse.Namespace) -> int:
     from agents.eval.command import run_report
 
-    return run_report(args)
+    return run_report(args.directories, out=args.out, pictures=not args.no_pictures)
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return f"autotamp {version('autotamp')}"
+    except PackageNotFoundError:  # run from a checkout that is not installed
+        return "autotamp (not installed)"
 
 
 def _dataset(args: argparse.Namespace) -> int:
@@ -123,13 +170,26 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    try:
+        return _main(argv)
+    except BrokenPipeError:
+        # The reader went away (``autotamp dataset --ids | head``): not an error of ours.
+        # Point stdout at /dev/null so the interpreter's final flush does not fail again.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141  # as a shell reports a process ended by SIGPIPE
+
+
+def _main(argv: Sequence[str] | None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ["dataset"]:  # its own options, e.g. --case ID, go straight through
         from agents.dataset_command import main as dataset_main
 
         return int(dataset_main(argv[1:]) or 0)
+    from agents.eval.command import attach_dash_values
+
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(attach_dash_values(argv))
     if not hasattr(args, "run"):
         return _usage(parser)
     return args.run(args)

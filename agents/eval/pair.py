@@ -9,9 +9,12 @@ from __future__ import annotations
 
 import json
 import os
-import re
+from functools import partial
 from pathlib import Path
 from typing import Any
+
+from agents.eval.store import plain
+from agents.llm.cache import slug
 
 ROW_FIELDS = (
     "case_id",
@@ -32,8 +35,9 @@ ROW_FIELDS = (
 )
 
 
-def _slug(text: str) -> str:
-    return re.sub(r"[^A-Za-z0-9._-]+", "_", text)
+def pair_folder(method: str, model: str | None) -> str:
+    """The folder name of a (method, model)'s files under a scenario: episodes, pages, pictures."""
+    return slug(f"{method}-{model or 'none'}")
 
 
 def run_pair(job: dict[str, Any]) -> dict[str, Any]:
@@ -46,7 +50,9 @@ def run_pair(job: dict[str, Any]) -> dict[str, Any]:
     load_plugins(list(job.get("plugins") or []))
     llm = None
     if job.get("llm"):
-        llm = make_client(job["llm"], cache_dir=job.get("cache"))
+        llm = make_client(
+            job["llm"], cache_dir=job.get("cache"), max_retries=job.get("llm_retries")
+        )
     agent = make_agent(
         job["method"],
         llm=llm,
@@ -63,7 +69,7 @@ def run_pair(job: dict[str, Any]) -> dict[str, Any]:
             Path(out)
             / "episodes"
             / job["scenario"]
-            / _slug(f"{job['method']}-{job.get('model') or 'none'}")
+            / pair_folder(job["method"], job.get("model"))
             / f"{int(job['case']):04d}.json"
         )
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -71,16 +77,11 @@ def run_pair(job: dict[str, Any]) -> dict[str, Any]:
             "job": {k: v for k, v in job.items() if k not in ("out", "cache")},
             "row": row,
             "trajectories": outcome["trajectories"],
+            "steps": outcome["steps"],
             "trace": agent.trace,
         }
         tmp = path.with_suffix(".tmp")
-        tmp.write_text(json.dumps(episode, default=_plain))
+        tmp.write_text(json.dumps(episode, default=partial(plain, lenient=True)))
         os.replace(tmp, path)
         row["episode"] = str(path.relative_to(out))
     return row
-
-
-def _plain(value: Any) -> Any:
-    if hasattr(value, "tolist"):
-        return value.tolist()
-    return str(value)

@@ -158,7 +158,7 @@ def sweep(
     """
     from agents.eval.progress import Progress
     from agents.eval.runner import execute
-    from agents.eval.store import ResultStore
+    from agents.eval.store import ResultStore, settled
     from autotamp_envs import dataset
 
     work = []
@@ -186,7 +186,7 @@ def sweep(
         progress=Progress(len(work)),
     )
     wanted = {(j["scenario"], j["case"]) for j in work}
-    rows = [r for r in store.rows() if (r.get("scenario"), r.get("case")) in wanted]
+    rows = [r for r in settled(store.rows()) if (r.get("scenario"), r.get("case")) in wanted]
     for row in rows:
         if not row.get("success"):
             print(f"FAILED {row.get('case_id')}: {row}", flush=True)

@@ -123,6 +123,11 @@ class PlanningProblem:
             ys = [p[:, 1] for p in pts] + [np.array([b[2], b[3]]) for b in (*boxes.values(), *obs)]
             allx, ally = np.concatenate(xs), np.concatenate(ys)
             ws = (float(allx.min()), float(allx.max()), float(ally.min()), float(ally.max()))
+            if ws[0] == ws[1] or ws[2] == ws[3]:
+                raise ValueError(
+                    f"workspace: everything given lies on one line or point {list(ws)}, so the "
+                    "default workspace (their bounding box) has no room; pass workspace=[...]"
+                )
         else:
             ws = as_box(workspace, "workspace", allow_flat=False)
         for i, p in enumerate(starts_arr):
