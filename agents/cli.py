@@ -18,6 +18,7 @@ BENCHMARKS = {
     "env": ("agents.bench.env", "simulation speed of the environments"),
     "limits": ("agents.bench.limits", "the planner's time and memory on very large problems"),
     "report": ("agents.bench.report", "time to write the report site of a run"),
+    "stl": ("agents.bench.stl", "STL robustness offline and online against baselines"),
 }
 
 

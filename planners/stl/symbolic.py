@@ -55,6 +55,9 @@ Value = float | ca.SX | ca.MX | ca.DM  # a float only ever holds +-inf
 
 _INF = math.inf
 
+#: Windows at least this long are built from shared block chains.
+_MIN_BLOCK = 4
+
 
 def _finite(items: list[Value]) -> list[Any] | float:
     """The expression items of a max; ``+inf`` if one item is ``+inf`` (absorbing),
@@ -101,6 +104,8 @@ class _Symbolic:
         self.margins: dict[tuple[str, int, int], Value] = {}
         self.windows: dict[Interval, tuple[np.ndarray, np.ndarray]] = {}
         self.suffixes: dict[tuple[int, int | None], dict[int, Value]] = {}
+        self.blocks: dict[Interval, int] = {}
+        self.chains: dict[tuple[int, int | None, bool], dict[int, Value]] = {}
 
     # smooth max/min of a list of values (floats only for +-inf)
     def smax(self, items: list[Value], counts: list[int] | None = None) -> Value:
@@ -199,17 +204,66 @@ class _Symbolic:
                 chain[i] = acc
             s = chain[a]
             return sign * s if isinstance(s, float) else sign * s / k
+        size = self.block_size(node.interval)
+        if size >= _MIN_BLOCK and b - a >= size:
+            # Disjoint pieces (suffix of a's block, whole blocks, prefix of b-1's
+            # block), each a lifted chain shared by every window that reads it:
+            # the same log-sum-exp in O(N) nodes for all samples, not O(N x window).
+            first, last = a // size, (b - 1) // size
+            items = [self.block_chain(node, bound, a, size, True)]
+            items += [
+                self.block_chain(node, bound, m * size, size, True) for m in range(first + 1, last)
+            ]
+            if last > first:
+                items.append(self.block_chain(node, bound, b - 1, size, False))
+            s = _lse(items)
+            return sign * s if isinstance(s, float) else sign * s / k
         vals = [self.value(node.arg, i, bound) for i in range(a, b)]
         return self.smax(vals) if sign > 0 else self.smin(vals)
+
+    def block_size(self, interval: Interval) -> int:
+        """The shortest window of this interval that ends before the last sample."""
+        if interval not in self.blocks:
+            lo, hi = self.window(interval)
+            inner = hi < self.n
+            self.blocks[interval] = int((hi - lo)[inner].min()) if inner.any() else 0
+        return self.blocks[interval]
+
+    def block_chain(
+        self, node: Finally | Globally, bound: int | None, i: int, size: int, suffix: bool
+    ) -> Value:
+        """Lifted lse of the operand over [i, end of i's block) or [start of i's block, i]."""
+        sign = 1.0 if isinstance(node, Finally) else -1.0
+        chain = self.chains.setdefault((id(node), bound, suffix), {})
+        if i in chain:
+            return chain[i]
+        start = (i // size) * size
+        steps = range(min(start + size, self.n) - 1, i - 1, -1) if suffix else range(start, i + 1)
+        acc: Value = -_INF
+        for m in steps:
+            if m in chain:
+                acc = chain[m]
+                continue
+            v = self.value(node.arg, m, bound)
+            acc = _lse([acc, sign * self.k * v if not isinstance(v, float) else sign * v])
+            chain[m] = acc
+        return acc
 
     def until(self, node: Until, j: int, bound: int | None) -> Value:
         """``smax_i smin(psi[i], phi[j..i-1])`` over the window, O(window) nodes.
 
         The lifted ``lse(-k phi[j..i-1])`` is extended by one item per i, so each
-        term is a two-item log-sum-exp instead of a fresh i-j+1 item one.
+        term is a two-item log-sum-exp instead of a fresh i-j+1 item one. On SX
+        positions the chain and the terms are built by one CasADi scan and one
+        map each (the same expression, without a Python call per node).
         """
         lo, hi = self.window(node.interval)
         a, b = int(lo[j]), int(hi[j])
+        if isinstance(self.pos[0], ca.SX) and b - a > 1:
+            phis = [self.value(node.left, i, bound) for i in range(j, b - 1)]
+            psis = [self.value(node.right, i, bound) for i in range(a, b)]
+            if not any(isinstance(v, float) for v in phis + psis):
+                return self._until_scan(phis, psis, a - j)
         k = self.k
         inner: Value = -_INF  # lifted smax of -phi over an empty range
         terms: list[Value] = []
@@ -225,6 +279,53 @@ class _Symbolic:
                     # phi = -inf at i: no later term can contribute
                     break
         return self.smax(terms)
+
+    def _until_scan(self, phis: list[Any], psis: list[Any], skip: int) -> Value:
+        """The loop above for finite SX items: phis on [j, b-1), psis on [a, b), skip = a - j."""
+        k = self.k
+        neg_phi = -k * ca.vertcat(*phis)  # lifted -phi[j..b-2]
+        # chain[t] = lse(-k phi[j..j+t]): the inner item of the term at i = j + t + 1
+        chain = neg_phi[0]
+        if len(phis) > 1:
+            chain = ca.vertcat(chain, _scan(len(phis) - 1)(neg_phi[0], neg_phi[1:].T).T)
+        neg_psi = -k * ca.vertcat(*psis)
+        terms = []
+        if skip == 0:  # the term at i = j has no phi before it
+            terms.append(psis[0])
+            inner, last = chain[0:], neg_psi[1:]
+        else:
+            inner, last = chain[skip - 1 :], neg_psi
+        if last.numel():
+            terms.append(-_pairs(last.numel())(inner.T, last.T).T / k)
+        return ca.logsumexp(k * ca.vertcat(*terms)) / k
+
+
+def _pair_lse() -> ca.Function:
+    u, v = ca.SX.sym("u"), ca.SX.sym("v")
+    return ca.Function("lse2", [u, v], [ca.logsumexp(ca.vertcat(u, v))])
+
+
+_LSE2: list[ca.Function] = []
+_SCANS: dict[int, ca.Function] = {}
+_PAIRS: dict[int, ca.Function] = {}
+
+
+def _scan(n: int) -> ca.Function:
+    """``s -> lse(s, p_t)`` accumulated over n items (outputs every state)."""
+    if not _LSE2:
+        _LSE2.append(_pair_lse())
+    if n not in _SCANS:
+        _SCANS[n] = _LSE2[0].mapaccum("lse_scan", n)
+    return _SCANS[n]
+
+
+def _pairs(n: int) -> ca.Function:
+    """Elementwise two-item log-sum-exp over n pairs."""
+    if not _LSE2:
+        _LSE2.append(_pair_lse())
+    if n not in _PAIRS:
+        _PAIRS[n] = _LSE2[0].map("lse_pairs", "serial", n, [], [])
+    return _PAIRS[n]
 
 
 def _as_positions(positions: Any) -> list[Expr]:

@@ -20,13 +20,18 @@ the min of its left operand there.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 _NEG = -np.inf
 _POS = np.inf
 
 #: Largest block the until kernel scans right to left one offset at a time.
-_UNTIL_BLOCK = 32
+_UNTIL_BLOCK = 1024
+
+#: Longest signal whose unbounded until is one doubling scan rather than blocks.
+_SCAN_LIMIT = 1 << 16
 
 
 def window_reduce(values: np.ndarray, lo: np.ndarray, hi: np.ndarray, join: np.ufunc) -> np.ndarray:
@@ -34,32 +39,31 @@ def window_reduce(values: np.ndarray, lo: np.ndarray, hi: np.ndarray, join: np.u
 
     ``join`` is ``np.maximum`` or ``np.logaddexp`` (on lifted values); both
     treat ``-inf`` as neutral. Ranges ending at ``len(values)`` read one
-    suffix scan, so unbounded windows cost a single pass.
+    suffix scan, so unbounded windows cost a single pass. Every case is a
+    full-length gather and an ``np.where`` (no boolean indexing): the cost is a
+    handful of passes over the signal.
     """
     v = np.asarray(values, dtype=float)
     lo = np.asarray(lo, dtype=np.intp)
     hi = np.asarray(hi, dtype=np.intp)
     n = len(v)
-    out = np.full(len(lo), _NEG)
     size = hi - lo
-    live = size > 0
-    if n == 0 or not live.any():
-        return out
-    tail = live & (hi >= n)
-    if tail.any():
-        suffix = join.accumulate(v[::-1])[::-1]
-        out[tail] = suffix[lo[tail]]
-    one = live & ~tail & (size == 1)
-    out[one] = v[lo[one]]
-    rest = live & ~tail & (size > 1)
-    if rest.any():
-        out[rest] = _blocked(v, lo[rest], hi[rest], join)
-    return out
+    if n == 0 or len(lo) == 0:
+        return np.full(len(lo), _NEG)
+    first = np.minimum(lo, n - 1)  # a valid index even for empty ranges
+    tail = hi >= n
+    out = join.accumulate(v[::-1])[::-1][first]  # right for every range that reaches the end
+    inner = ~tail & (size > 1)
+    if inner.any():
+        blocked = _blocked(v, lo, hi, join, int(size[inner].min()))
+        out = np.where(inner, blocked, out)
+    out = np.where(~tail & (size == 1), v[first], out)
+    return np.where(size > 0, out, _NEG)
 
 
-def _blocked(v: np.ndarray, lo: np.ndarray, hi: np.ndarray, join: np.ufunc) -> np.ndarray:
-    """Ranges of length >= 2 that end before the last sample."""
-    b = max(2, int((hi - lo).min()))
+def _blocked(v: np.ndarray, lo: np.ndarray, hi: np.ndarray, join: np.ufunc, b: int) -> np.ndarray:
+    """Ranges with blocks of size b (>= 2) no longer than the range (others: garbage)."""
+    b = max(2, b)
     n = len(v)
     nb = -(-n // b)
     padded = np.full(nb * b, _NEG)
@@ -67,14 +71,18 @@ def _blocked(v: np.ndarray, lo: np.ndarray, hi: np.ndarray, join: np.ufunc) -> n
     blocks = padded.reshape(nb, b)
     prefix = join.accumulate(blocks, axis=1).ravel()
     suffix = join.accumulate(blocks[:, ::-1], axis=1)[:, ::-1].ravel()
-    first, last = lo // b, (hi - 1) // b
-    out = suffix[lo]  # [lo, end of its block): the whole range when it is one block
-    two = first < last
-    out[two] = join(out[two], prefix[hi[two] - 1])
-    middle = two & (last - first >= 2)
-    if middle.any():
-        inner = window_reduce(suffix[::b], first[middle] + 1, last[middle], join)
-        out[middle] = join(out[middle], inner)
+    lo_c = np.minimum(lo, n - 1)
+    end = np.clip(hi - 1, 0, n - 1)
+    first, last = lo_c // b, end // b
+    out = suffix[lo_c]  # [lo, end of its block): the whole range when it is one block
+    out = join(out, np.where(first < last, prefix[end], _NEG))
+    gap = last - first
+    totals = suffix[::b]
+    out = join(out, np.where(gap == 2, totals[np.minimum(first + 1, nb - 1)], _NEG))
+    wide = gap > 2
+    if wide.any():
+        inner = window_reduce(totals, first[wide] + 1, last[wide], join)
+        out[wide] = join(out[wide], inner)
     return out
 
 
@@ -103,8 +111,10 @@ def until(
     phi = np.asarray(phi, dtype=float)
     psi = np.asarray(psi, dtype=float)
     ks = np.asarray(ks, dtype=np.intp)
-    before = window_min(phi, ks, lo)
-    return np.minimum(before, _until_ranges(phi, psi, np.asarray(lo), np.asarray(hi))[0])
+    u = _until_ranges(phi, psi, np.asarray(lo), np.asarray(hi))[0]
+    if np.array_equal(ks, lo):  # windows starting at 0: nothing of phi before them
+        return u
+    return np.minimum(window_min(phi, ks, lo), u)
 
 
 def _combine(
@@ -127,12 +137,16 @@ def _until_ranges(
     live = size > 0
     if n == 0 or not live.any():
         return u, m
-    one = live & (size == 1)
+    tail = live & (hi >= n)
+    if tail.any():  # ranges to the end: one suffix scan serves them all
+        su, sm = _suffix_products(phi, psi)
+        u[tail], m[tail] = su[lo[tail]], sm[lo[tail]]
+    one = live & ~tail & (size == 1)
     u[one], m[one] = psi[lo[one]], phi[lo[one]]
-    rest = live & (size > 1)
+    rest = live & ~tail & (size > 1)
     if not rest.any():
         return u, m
-    b = int(min(_UNTIL_BLOCK, max(2, (size[rest & (hi < n)]).min(initial=n))))
+    b = int(min(_UNTIL_BLOCK, max(2, size[rest].min())))
     nb = -(-n // b)
     ppsi = np.full(nb * b, _NEG)
     ppsi[:n] = psi
@@ -158,6 +172,39 @@ def _until_ranges(
     ru[two], rm[two] = _combine(ru[two], rm[two], p_u[r_hi[two] - 1], p_m[r_hi[two] - 1])
     u[rest], m[rest] = ru, rm
     return u, m
+
+
+def _suffix_products(phi: np.ndarray, psi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The until monoid over ``[j, n)`` for every j (the unbounded until from j).
+
+    Short signals: a doubling scan over clamp functions (``u_j = max(psi_j,
+    min(phi_j, u_{j+1}))`` is the clamp of ``u_{j+1}`` into ``[psi_j,
+    max(psi_j, phi_j)]``, and clamps compose into clamps), log2(n) numpy steps.
+    Long ones: suffixes within blocks, then the same on the block totals.
+    """
+    n = len(phi)
+    m = np.minimum.accumulate(phi[::-1])[::-1]
+    if n <= _SCAN_LIMIT:
+        low, high = psi.copy(), np.maximum(psi, phi)
+        step = 1
+        while step < n:  # C_j <- C_j o C_{j+step}
+            l2, h2, l1, h1 = low[step:], high[step:], low[:-step], high[:-step]
+            low = np.concatenate([np.minimum(np.maximum(l2, l1), h1), low[n - step :]])
+            high = np.concatenate([np.minimum(np.maximum(h2, l1), h1), high[n - step :]])
+            step *= 2
+        return low, m  # clip(-inf, low, high) = low
+    b = min(_UNTIL_BLOCK, max(64, int(math.sqrt(n))))
+    nb = -(-n // b)
+    ppsi = np.full(nb * b, _NEG)
+    ppsi[:n] = psi
+    pphi = np.full(nb * b, _POS)
+    pphi[:n] = phi
+    s_u, s_m = _block_suffix(ppsi.reshape(nb, b), pphi.reshape(nb, b))
+    t_u, t_m = _suffix_products(s_m[::b], s_u[::b])  # over the blocks after each block
+    after_u = np.append(t_u[1:], _NEG)[np.arange(nb * b) // b]
+    after_m = np.append(t_m[1:], _POS)[np.arange(nb * b) // b]
+    u, _ = _combine(s_u, s_m, after_u, after_m)
+    return u[:n], m
 
 
 def _block_prefix(psi: np.ndarray, phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
