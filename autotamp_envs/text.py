@@ -12,6 +12,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from autotamp_envs.scenario import Scenario, Task
+from planners.stl.formula import format_number
 
 #: The characters the text may contain (Gymnasium's ``Text`` space charset).
 CHARSET = string.printable
@@ -22,7 +23,7 @@ _ALLOWED = frozenset(CHARSET)
 
 def num(x: float) -> str:
     """A number as people write it: at most 3 decimals, no trailing zeros, no ``-0``."""
-    return f"{round(float(x), 3) + 0.0:g}"
+    return format_number(x, 3)
 
 
 def box_text(box: Sequence[float]) -> str:
