@@ -154,6 +154,17 @@ class Report:
             )
         return [header, *body]
 
+    def errors_note(self) -> str:
+        """One sentence on the pairs that could not run ('' when every pair ran)."""
+        errors = sum(c.errors for c in self.cells.values())
+        if not errors:
+            return ""
+        return (
+            f"{errors} pair{'s' if errors > 1 else ''} could not run (infrastructure errors, "
+            "counted as missing in the cells): not in the rates; rerun the same command to "
+            "retry them."
+        )
+
     def markdown(self) -> str:
         parts = []
         known = self.scenarios()
@@ -169,13 +180,9 @@ class Report:
             parts.append(markdown_table(self.table(present)))
             notes = ", ".join(f"{s}: {scenario_note(s)}" for s in present)
             parts.append(f"\nSuccess rate (successes/cases) [95% Wilson interval]. {notes}.\n")
-        errors = sum(c.errors for c in self.cells.values())
-        if errors:
-            parts.append(
-                f"{errors} pair{'s' if errors > 1 else ''} could not run (infrastructure "
-                "errors, 'missing' above): not counted in the rates; rerun the same command "
-                "to retry them.\n"
-            )
+        note = self.errors_note()
+        if note:
+            parts.append(note + "\n")
         parts.append("## Cost and time per method\n")
         parts.append(markdown_table(self.costs()))
         return "\n".join(parts)

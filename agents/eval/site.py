@@ -232,13 +232,9 @@ def _tables_html(rows: list[dict[str, Any]]) -> list[str]:
             table(report.table(present)),
             f"<p>Success rate (successes/cases) [95% Wilson interval]. {esc(notes)}.</p>",
         ]
-    errors = sum(c.errors for c in report.cells.values())
-    if errors:
-        parts.append(
-            f"<p class='err'>{errors} pair{'s' if errors > 1 else ''} could not run "
-            "(infrastructure errors, counted as missing in the cells): not in the rates; "
-            "rerun the same command to retry them.</p>"
-        )
+    note = report.errors_note()
+    if note:
+        parts.append(f"<p class='err'>{esc(note)}</p>")
     parts += ["<h3>Cost and time per method</h3>", table(report.costs())]
     return parts
 

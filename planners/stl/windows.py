@@ -147,13 +147,9 @@ def _until_ranges(
     if not rest.any():
         return u, m
     b = int(min(_UNTIL_BLOCK, max(2, size[rest].min())))
-    nb = -(-n // b)
-    ppsi = np.full(nb * b, _NEG)
-    ppsi[:n] = psi
-    pphi = np.full(nb * b, _POS)
-    pphi[:n] = phi
-    s_u, s_m = _block_suffix(ppsi.reshape(nb, b), pphi.reshape(nb, b))
-    p_u, p_m = _block_prefix(ppsi.reshape(nb, b), pphi.reshape(nb, b))
+    bpsi, bphi = _blocks(psi, phi, b)
+    s_u, s_m = _block_suffix(bpsi, bphi)
+    p_u, p_m = _block_prefix(bpsi, bphi)
     r_lo, r_hi = lo[rest], hi[rest]
     first, last = r_lo // b, (r_hi - 1) // b
     ru, rm = s_u[r_lo], s_m[r_lo]  # [lo, end of its block)
@@ -194,17 +190,26 @@ def _suffix_products(phi: np.ndarray, psi: np.ndarray) -> tuple[np.ndarray, np.n
             step *= 2
         return low, m  # clip(-inf, low, high) = low
     b = min(_UNTIL_BLOCK, max(64, int(math.sqrt(n))))
-    nb = -(-n // b)
-    ppsi = np.full(nb * b, _NEG)
-    ppsi[:n] = psi
-    pphi = np.full(nb * b, _POS)
-    pphi[:n] = phi
-    s_u, s_m = _block_suffix(ppsi.reshape(nb, b), pphi.reshape(nb, b))
+    bpsi, bphi = _blocks(psi, phi, b)
+    nb = bpsi.shape[0]
+    s_u, s_m = _block_suffix(bpsi, bphi)
     t_u, t_m = _suffix_products(s_m[::b], s_u[::b])  # over the blocks after each block
     after_u = np.append(t_u[1:], _NEG)[np.arange(nb * b) // b]
     after_m = np.append(t_m[1:], _POS)[np.arange(nb * b) // b]
     u, _ = _combine(s_u, s_m, after_u, after_m)
     return u[:n], m
+
+
+def _blocks(psi: np.ndarray, phi: np.ndarray, b: int) -> tuple[np.ndarray, np.ndarray]:
+    """Both signals in rows of ``b`` samples, the last row padded with the until's neutral
+    values (psi never holds, phi always does), so padding changes no result."""
+    n = len(psi)
+    nb = -(-n // b)
+    ppsi = np.full(nb * b, _NEG)
+    ppsi[:n] = psi
+    pphi = np.full(nb * b, _POS)
+    pphi[:n] = phi
+    return ppsi.reshape(nb, b), pphi.reshape(nb, b)
 
 
 def _block_prefix(psi: np.ndarray, phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
