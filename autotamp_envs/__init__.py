@@ -1,12 +1,13 @@
 """The AutoTAMP scenarios as Gymnasium and PettingZoo environments.
 
 >>> import gymnasium as gym, autotamp_envs
->>> env = gym.make("autotamp/HouseWorld1-v0")            # one robot: Gymnasium
+>>> env = gym.make("autotamp/Wall-v0")                    # any scenario: Gymnasium
 >>> par = autotamp_envs.parallel_env("Wall", instance=1)  # any scenario: PettingZoo
 
 Importing this package registers the built-in scenarios (:mod:`autotamp_envs.scenarios`):
-each gets ``autotamp/<Name>-v0`` with PettingZoo's registry (parallel and AEC
-forms) and, with one robot, with Gymnasium. A scenario of your own becomes an
+each gets ``autotamp/<Name>-v0`` with Gymnasium (several robots centrally
+controlled: joint action, team reward) and with PettingZoo's registry
+(parallel and AEC forms). A scenario of your own becomes an
 environment, a dataset group and an eval scenario the same way:
 ``autotamp_envs.register_scenario(MyScenario)`` (docs/architecture.md).
 Gymnasium 1.x has no plugin entry points, so the import is what registers;
@@ -18,7 +19,7 @@ from __future__ import annotations
 from typing import Any
 
 import autotamp_envs.scenarios  # noqa: F401 (registers the built-in scenarios)
-from autotamp_envs.env import AutoTAMPEnv, AutoTAMPParallelEnv
+from autotamp_envs.env import AutoTAMPEnv, AutoTAMPParallelEnv, CheckedEnv
 from autotamp_envs.registry import (
     env_id,
     get_scenario,
@@ -49,13 +50,15 @@ def aec_env(name: str, **kwargs: Any) -> Any:
     return parallel_to_aec(parallel_env(name, **kwargs))
 
 
-def _make_single(name: str, **kwargs: Any) -> AutoTAMPEnv:
-    return AutoTAMPEnv(get_scenario(name), **kwargs)
+def _make_gym(name: str, **kwargs: Any) -> CheckedEnv:
+    """The Gymnasium id's entry point, with the passive checker applied here (see CheckedEnv)."""
+    return CheckedEnv(AutoTAMPEnv(get_scenario(name), **kwargs))
 
 
 __all__ = [
     "AutoTAMPEnv",
     "AutoTAMPParallelEnv",
+    "CheckedEnv",
     "Instance",
     "Obstacle",
     "Region",

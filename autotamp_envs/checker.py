@@ -102,23 +102,10 @@ def goal_violation(
     ]
 
 
-def conjuncts(formula: Any) -> list[Any]:
-    """Top-level parts of an and-chain (the whole formula when it is not one)."""
-    from planners.stl.formula import And
-
-    out, stack = [], [formula]
-    while stack:
-        node = stack.pop()
-        if isinstance(node, And):
-            stack.extend([node.right, node.left])
-        else:
-            out.append(node)
-    return out
-
-
 def task_failures(formula: Any, trajectories: list[np.ndarray], regions: dict) -> list[str]:
     """Each top-level part of the task that the trajectory violates, in words."""
     from autotamp_envs.text import formula_words
+    from planners.stl import conjuncts
     from planners.stl.robustness import robustness
 
     out = []
@@ -131,6 +118,15 @@ def task_failures(formula: Any, trajectories: list[np.ndarray], regions: dict) -
 
 def _rho(x: float) -> str:
     return "-inf" if x == -math.inf else ("inf" if x == math.inf else f"{x:.3f}")
+
+
+def is_success(robustness: float, violations: Sequence[Sequence[str]]) -> bool:
+    """The success rule: positive robustness of the task and no violation for any robot.
+
+    Both control modes judge with it; ``violations`` are per robot and include
+    the goal-point check where the task has end points.
+    """
+    return robustness > 0 and not any(violations)
 
 
 def check(
@@ -169,5 +165,4 @@ def check(
 
         colors = {r.name: r.color for r in inst.regions}
         states = state_sequence(trajectories, regions, colors=colors)
-    success = rho > 0 and not any(violations)
-    return Outcome(success, rho, violations, failures, trajectories, states)
+    return Outcome(is_success(rho, violations), rho, violations, failures, trajectories, states)

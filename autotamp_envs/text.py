@@ -12,6 +12,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from autotamp_envs.scenario import Scenario, Task
+from planners.stl.formula import format_number
 
 #: The characters the text may contain (Gymnasium's ``Text`` space charset).
 CHARSET = string.printable
@@ -22,7 +23,7 @@ _ALLOWED = frozenset(CHARSET)
 
 def num(x: float) -> str:
     """A number as people write it: at most 3 decimals, no trailing zeros, no ``-0``."""
-    return f"{round(float(x), 3) + 0.0:g}"
+    return format_number(x, 3)
 
 
 def box_text(box: Sequence[float]) -> str:
@@ -99,6 +100,44 @@ def describe(
     if feedback:
         lines += ["", *feedback]
     return clean("\n".join(lines) + "\n")
+
+
+def feedback_lines(
+    agent_names: Sequence[str],
+    violations: Sequence[Sequence[str]],
+    task_failures: Sequence[str],
+    *,
+    head: str,
+    full: bool,
+    attempts_left: int = 0,
+) -> list[str]:
+    """The lines the next observation shows about a failed attempt or episode.
+
+    ``head`` says what failed (an attempt, or a velocity episode at time t);
+    the task parts that failed are listed only with ``full`` (``feedback="full"``),
+    otherwise a clean run says just that the task was not accomplished.
+    """
+    lines = [head]
+    for name, items in zip(agent_names, violations, strict=True):
+        lines += [f"  {name} {item}" for item in items]
+    if full:
+        lines += [f"  task part {item}" for item in task_failures]
+    elif not any(violations):
+        lines.append(
+            "  The plan was executed without collisions or limit violations, "
+            "but the task was not accomplished."
+        )
+    if attempts_left > 0:
+        lines.append(f"Attempts left: {attempts_left}.")
+    return lines
+
+
+def attempt_head(attempt: int, max_attempts: int) -> str:
+    return f"Feedback: attempt {attempt} of {max_attempts} failed."
+
+
+def episode_head(t: float) -> str:
+    return f"Feedback: the episode failed at t = {t:g} s."
 
 
 # --- formulas in words (feedback="full") ---------------------------------------

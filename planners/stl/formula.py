@@ -53,8 +53,15 @@ class Interval:
 ALWAYS = Interval()
 
 
-def format_number(x: float) -> str:
-    """Shortest text that reads back as exactly ``x`` (``inf`` for infinity)."""
+def format_number(x: float, digits: int | None = None) -> str:
+    """A number as text: by default the shortest that reads back as exactly ``x``.
+
+    With ``digits``, as people write it instead: rounded to at most that many
+    decimals, no trailing zeros, no ``-0`` (six significant digits, as ``:g``).
+    ``inf`` either way for infinity.
+    """
+    if digits is not None:
+        return f"{round(float(x), digits) + 0.0:g}"
     if x == INF:
         return "inf"
     if float(x).is_integer() and abs(x) < 1e15:
@@ -83,35 +90,36 @@ class Formula:
         return Implies(self, other)
 
     def walk(self) -> Iterator[Formula]:
-        """Every node of the tree, parents before children (iterative: safe on deep trees)."""
+        """Every distinct node once, parents before children where the tree allows.
+
+        Iterative and by identity, so deep trees and shared subtrees (a formula
+        built as ``f = f & f``) cost their distinct nodes, not their paths.
+        """
+        seen: set[int] = set()
         stack: list[Formula] = [self]
         while stack:
             node = stack.pop()
+            if id(node) in seen:
+                continue
+            seen.add(id(node))
             yield node
             stack.extend(reversed(node.children()))
 
     def regions(self) -> frozenset[str]:
         """Names of the regions the formula mentions."""
-        return frozenset(n.region for n in self.walk() if isinstance(n, (Enter, NotEnter)))
+        return _facts(self)[0]
 
     def agents(self) -> frozenset[int]:
         """Agent indices named explicitly by indexed predicates."""
-        return frozenset(
-            n.agent for n in self.walk() if isinstance(n, (Enter, NotEnter)) and n.agent is not None
-        )
+        return _facts(self)[1]
 
     def propositions(self) -> frozenset[str]:
         """Names of placeholder propositions (``prop_1``) still to be substituted."""
-        return frozenset(n.name for n in self.walk() if isinstance(n, Prop))
+        return _facts(self)[2]
 
     def depth(self) -> int:
         """Height of the tree (a predicate has depth 1)."""
-        heights: dict[int, int] = {}
-        order = list(self.walk())
-        for node in reversed(order):
-            kids = node.children()
-            heights[id(node)] = 1 + max((heights[id(c)] for c in kids), default=0)
-        return heights[id(self)]
+        return _facts(self)[3]
 
     def __str__(self) -> str:
         from planners.stl.printer import to_infix
@@ -253,6 +261,129 @@ class Until(Formula):
         return f"Until({self.left!r}, {self.right!r}{extra})"
 
 
+# --- structure shared by the evaluators ------------------------------------------
+
+
+_Facts = tuple[frozenset, frozenset, frozenset, int]  # regions, agents, props, depth
+
+
+def _facts(root: Formula) -> _Facts:
+    """Regions, agents, placeholders and depth of a node, computed once per node.
+
+    Formulas are immutable, so the facts are kept on each node (outside its
+    fields: equality, hashing and printing ignore them); evaluators ask for
+    them on every call, and a shared subtree is visited once.
+    """
+    done = getattr(root, "_facts", None)
+    if done is not None:
+        return done
+    stack = [root]
+    while stack:
+        node = stack[-1]
+        if getattr(node, "_facts", None) is not None:
+            stack.pop()
+            continue
+        kids = node.children()
+        pending = [c for c in kids if getattr(c, "_facts", None) is None]
+        if pending:
+            stack.extend(pending)
+            continue
+        if isinstance(node, (Enter, NotEnter)):
+            agents = frozenset() if node.agent is None else frozenset([node.agent])
+            facts: _Facts = (frozenset([node.region]), agents, frozenset(), 1)
+        elif isinstance(node, Prop):
+            facts = (frozenset(), frozenset(), frozenset([node.name]), 1)
+        else:
+            parts = [c._facts for c in kids]  # type: ignore[attr-defined]
+            facts = (
+                frozenset().union(*(p[0] for p in parts)),
+                frozenset().union(*(p[1] for p in parts)),
+                frozenset().union(*(p[2] for p in parts)),
+                1 + max((p[3] for p in parts), default=0),
+            )
+        object.__setattr__(node, "_facts", facts)
+        stack.pop()
+    return root._facts  # type: ignore[attr-defined]
+
+
+def postorder(root: Formula) -> list[Formula]:
+    """Distinct nodes, each after all of its children (iterative, by identity)."""
+    out: list[Formula] = []
+    done: set[int] = set()
+    stack: list[tuple[Formula, bool]] = [(root, False)]
+    while stack:
+        node, expanded = stack.pop()
+        if id(node) in done:
+            continue
+        if expanded:
+            done.add(id(node))
+            out.append(node)
+            continue
+        stack.append((node, True))
+        stack.extend((c, False) for c in reversed(node.children()) if id(c) not in done)
+    return out
+
+
+def chain_operands(node: Formula) -> list[tuple[Formula, int]]:
+    """Operands of an and-chain or or-chain, flattened: ``(operand, times it occurs)``.
+
+    Distinct operands (by identity) in left-to-right order of first occurrence,
+    with their multiplicity in the fully expanded chain, so ``f & f & g`` gives
+    ``[(f, 2), (g, 1)]`` and a chain that shares sub-chains costs its distinct
+    nodes, not its paths. Min and max ignore the counts; log-sum-exp needs them.
+    """
+    cls = type(node)
+    leaves: dict[int, Formula] = {}
+    chain: set[int] = set()
+    shared = False
+    stack = [node]
+    while stack:
+        cur = stack.pop()
+        if type(cur) is not cls:
+            shared = shared or id(cur) in leaves
+            leaves.setdefault(id(cur), cur)
+        elif id(cur) not in chain:
+            chain.add(id(cur))
+            stack.extend((cur.right, cur.left))  # type: ignore[attr-defined]
+        else:
+            shared = True
+    if not shared:  # a plain tree: every operand once
+        return [(leaf, 1) for leaf in leaves.values()]
+    counts = {id(node): 1}
+    leaf_counts = dict.fromkeys(leaves, 0)
+    inner = [n for n in postorder(node) if id(n) in chain and type(n) is cls]
+    for cur in reversed(inner):  # every chain node before its chain children
+        c = counts[id(cur)]
+        for kid in (cur.left, cur.right):  # type: ignore[attr-defined]
+            target = counts if type(kid) is cls else leaf_counts
+            target[id(kid)] = target.get(id(kid), 0) + c
+    return [(leaf, leaf_counts[key]) for key, leaf in leaves.items()]
+
+
+def conjuncts(formula: Formula, *, split_each_agent: bool = False) -> list[Formula]:
+    """The parts of a top-level and-chain, left to right (the formula itself if it is none).
+
+    With ``split_each_agent``, ``each_agent(a & b)`` also splits into
+    ``each_agent(a)`` and ``each_agent(b)`` (the same meaning: min commutes).
+    A part shared by identity is listed once.
+    """
+    out: list[Formula] = []
+    seen: set[int] = set()
+    stack = [formula]
+    while stack:
+        node = stack.pop()
+        if id(node) in seen:
+            continue
+        seen.add(id(node))
+        if isinstance(node, And):
+            stack.extend((node.right, node.left))
+        elif split_each_agent and isinstance(node, EachAgent) and isinstance(node.arg, And):
+            stack.extend((EachAgent(node.arg.right), EachAgent(node.arg.left)))
+        else:
+            out.append(node)
+    return out
+
+
 # --- convenience constructors -------------------------------------------------
 
 
@@ -321,6 +452,9 @@ __all__ = [
     "Prop",
     "U",
     "Until",
+    "chain_operands",
+    "conjuncts",
     "format_number",
+    "postorder",
     "substitute",
 ]

@@ -37,23 +37,26 @@ from planners.stl.formula import (
     Or,
     Prop,
     Until,
+    chain_operands,
 )
-from planners.stl.robustness import (
+from planners.stl.signals import (
     RegionMap,
-    _as_formula,
-    _boxes,
-    _check_formula,
-    _check_sharpness,
-    _check_times,
-    _operands,
-    _recursion_room,
-    _window,
+    check_formula,
+    check_sharpness,
+    check_times,
+    coerce_formula,
+    recursion_room,
+    region_boxes,
+    window_bounds,
 )
 
 Expr = ca.SX | ca.MX | ca.DM
 Value = float | ca.SX | ca.MX | ca.DM  # a float only ever holds +-inf
 
 _INF = math.inf
+
+#: Windows at least this long are built from shared block chains.
+_MIN_BLOCK = 4
 
 
 def _finite(items: list[Value]) -> list[Any] | float:
@@ -101,23 +104,36 @@ class _Symbolic:
         self.margins: dict[tuple[str, int, int], Value] = {}
         self.windows: dict[Interval, tuple[np.ndarray, np.ndarray]] = {}
         self.suffixes: dict[tuple[int, int | None], dict[int, Value]] = {}
+        self.blocks: dict[Interval, int] = {}
+        self.chains: dict[tuple[int, int | None, bool], dict[int, Value]] = {}
 
     # smooth max/min of a list of values (floats only for +-inf)
-    def smax(self, items: list[Value]) -> Value:
-        """``log(sum(exp(k v))) / k``: one vector scaling per call, not one per item."""
+    def smax(self, items: list[Value], counts: list[int] | None = None) -> Value:
+        """``log(sum(c exp(k v))) / k``: one vector scaling per call, not one per item.
+
+        ``counts`` (how often each item occurs in an and/or chain) only matter
+        to log-sum-exp; a ``+-inf`` item is absorbing or neutral whatever its count.
+        """
+        if counts is not None and any(c != 1 for c in counts):
+            weights = [c for v, c in zip(items, counts, strict=True) if not isinstance(v, float)]
+        else:
+            weights = None
         finite = _finite(items)
         if isinstance(finite, float):
             return finite
-        if len(finite) == 1:
+        if len(finite) == 1 and (weights is None or weights[0] == 1):
             return finite[0]
-        return ca.logsumexp(self.k * ca.vertcat(*finite)) / self.k
+        lifted = self.k * ca.vertcat(*finite)
+        if weights is not None:
+            lifted = lifted + ca.DM(np.log(np.asarray(weights, dtype=float)))
+        return ca.logsumexp(lifted) / self.k
 
-    def smin(self, items: list[Value]) -> Value:
-        return _neg(self.smax([_neg(v) for v in items]))
+    def smin(self, items: list[Value], counts: list[int] | None = None) -> Value:
+        return _neg(self.smax([_neg(v) for v in items], counts))
 
     def window(self, interval: Interval) -> tuple[np.ndarray, np.ndarray]:
         if interval not in self.windows:
-            self.windows[interval] = _window(self.times, interval)
+            self.windows[interval] = window_bounds(self.times, interval)
         return self.windows[interval]
 
     def value(self, node: Formula, j: int, bound: int | None) -> Value:
@@ -137,8 +153,10 @@ class _Symbolic:
         if isinstance(node, Not):
             return _neg(self.value(node.arg, j, bound))
         if isinstance(node, (And, Or)):
-            vals = [self.value(c, j, bound) for c in _operands(node)]
-            return self.smin(vals) if isinstance(node, And) else self.smax(vals)
+            parts = chain_operands(node)
+            vals = [self.value(c, j, bound) for c, _ in parts]
+            counts = [m for _, m in parts]
+            return self.smin(vals, counts) if isinstance(node, And) else self.smax(vals, counts)
         if isinstance(node, (Implies, Equiv)):
             a, b = self.value(node.left, j, bound), self.value(node.right, j, bound)
             first = self.smax([_neg(a), b])
@@ -186,17 +204,66 @@ class _Symbolic:
                 chain[i] = acc
             s = chain[a]
             return sign * s if isinstance(s, float) else sign * s / k
+        size = self.block_size(node.interval)
+        if size >= _MIN_BLOCK and b - a >= size:
+            # Disjoint pieces (suffix of a's block, whole blocks, prefix of b-1's
+            # block), each a lifted chain shared by every window that reads it:
+            # the same log-sum-exp in O(N) nodes for all samples, not O(N x window).
+            first, last = a // size, (b - 1) // size
+            items = [self.block_chain(node, bound, a, size, True)]
+            items += [
+                self.block_chain(node, bound, m * size, size, True) for m in range(first + 1, last)
+            ]
+            if last > first:
+                items.append(self.block_chain(node, bound, b - 1, size, False))
+            s = _lse(items)
+            return sign * s if isinstance(s, float) else sign * s / k
         vals = [self.value(node.arg, i, bound) for i in range(a, b)]
         return self.smax(vals) if sign > 0 else self.smin(vals)
+
+    def block_size(self, interval: Interval) -> int:
+        """The shortest window of this interval that ends before the last sample."""
+        if interval not in self.blocks:
+            lo, hi = self.window(interval)
+            inner = hi < self.n
+            self.blocks[interval] = int((hi - lo)[inner].min()) if inner.any() else 0
+        return self.blocks[interval]
+
+    def block_chain(
+        self, node: Finally | Globally, bound: int | None, i: int, size: int, suffix: bool
+    ) -> Value:
+        """Lifted lse of the operand over [i, end of i's block) or [start of i's block, i]."""
+        sign = 1.0 if isinstance(node, Finally) else -1.0
+        chain = self.chains.setdefault((id(node), bound, suffix), {})
+        if i in chain:
+            return chain[i]
+        start = (i // size) * size
+        steps = range(min(start + size, self.n) - 1, i - 1, -1) if suffix else range(start, i + 1)
+        acc: Value = -_INF
+        for m in steps:
+            if m in chain:
+                acc = chain[m]
+                continue
+            v = self.value(node.arg, m, bound)
+            acc = _lse([acc, sign * self.k * v if not isinstance(v, float) else sign * v])
+            chain[m] = acc
+        return acc
 
     def until(self, node: Until, j: int, bound: int | None) -> Value:
         """``smax_i smin(psi[i], phi[j..i-1])`` over the window, O(window) nodes.
 
         The lifted ``lse(-k phi[j..i-1])`` is extended by one item per i, so each
-        term is a two-item log-sum-exp instead of a fresh i-j+1 item one.
+        term is a two-item log-sum-exp instead of a fresh i-j+1 item one. On SX
+        positions the chain and the terms are built by one CasADi scan and one
+        map each (the same expression, without a Python call per node).
         """
         lo, hi = self.window(node.interval)
         a, b = int(lo[j]), int(hi[j])
+        if isinstance(self.pos[0], ca.SX) and b - a > 1:
+            phis = [self.value(node.left, i, bound) for i in range(j, b - 1)]
+            psis = [self.value(node.right, i, bound) for i in range(a, b)]
+            if not any(isinstance(v, float) for v in phis + psis):
+                return self._until_scan(phis, psis, a - j)
         k = self.k
         inner: Value = -_INF  # lifted smax of -phi over an empty range
         terms: list[Value] = []
@@ -212,6 +279,53 @@ class _Symbolic:
                     # phi = -inf at i: no later term can contribute
                     break
         return self.smax(terms)
+
+    def _until_scan(self, phis: list[Any], psis: list[Any], skip: int) -> Value:
+        """The loop above for finite SX items: phis on [j, b-1), psis on [a, b), skip = a - j."""
+        k = self.k
+        neg_phi = -k * ca.vertcat(*phis)  # lifted -phi[j..b-2]
+        # chain[t] = lse(-k phi[j..j+t]): the inner item of the term at i = j + t + 1
+        chain = neg_phi[0]
+        if len(phis) > 1:
+            chain = ca.vertcat(chain, _scan(len(phis) - 1)(neg_phi[0], neg_phi[1:].T).T)
+        neg_psi = -k * ca.vertcat(*psis)
+        terms = []
+        if skip == 0:  # the term at i = j has no phi before it
+            terms.append(psis[0])
+            inner, last = chain[0:], neg_psi[1:]
+        else:
+            inner, last = chain[skip - 1 :], neg_psi
+        if last.numel():
+            terms.append(-_pairs(last.numel())(inner.T, last.T).T / k)
+        return ca.logsumexp(k * ca.vertcat(*terms)) / k
+
+
+def _pair_lse() -> ca.Function:
+    u, v = ca.SX.sym("u"), ca.SX.sym("v")
+    return ca.Function("lse2", [u, v], [ca.logsumexp(ca.vertcat(u, v))])
+
+
+_LSE2: list[ca.Function] = []
+_SCANS: dict[int, ca.Function] = {}
+_PAIRS: dict[int, ca.Function] = {}
+
+
+def _scan(n: int) -> ca.Function:
+    """``s -> lse(s, p_t)`` accumulated over n items (outputs every state)."""
+    if not _LSE2:
+        _LSE2.append(_pair_lse())
+    if n not in _SCANS:
+        _SCANS[n] = _LSE2[0].mapaccum("lse_scan", n)
+    return _SCANS[n]
+
+
+def _pairs(n: int) -> ca.Function:
+    """Elementwise two-item log-sum-exp over n pairs."""
+    if not _LSE2:
+        _LSE2.append(_pair_lse())
+    if n not in _PAIRS:
+        _PAIRS[n] = _LSE2[0].map("lse_pairs", "serial", n, [], [])
+    return _PAIRS[n]
 
 
 def _as_positions(positions: Any) -> list[Expr]:
@@ -244,7 +358,7 @@ def _sharpness(sharpness: Any, kind: type) -> Any:
                 f"a symbolic sharpness must be a scalar {kind.__name__} like the positions"
             )
         return sharpness
-    return _check_sharpness(sharpness)
+    return check_sharpness(sharpness)
 
 
 def casadi_robustness(
@@ -268,23 +382,23 @@ def casadi_robustness(
     (as a constant) only when the formula is trivially decided, e.g.
     ``F[5,6]`` on a 2 s horizon.
     """
-    formula = _as_formula(formula)
+    formula = coerce_formula(formula)
     pos = _as_positions(positions)
-    grid = _check_times(times)
+    grid = check_times(times)
     n = len(grid)
     for i, p in enumerate(pos):
         if p.shape != (n, 2):
             raise ValueError(
                 f"positions[{i}] has shape {p.shape}; expected ({n}, 2) to match {n} times"
             )
-    _check_formula(formula, len(pos))
-    boxes = _boxes(formula, regions)
+    check_formula(formula, len(pos))
+    boxes = region_boxes(formula, regions)
     k = _sharpness(sharpness, type(pos[0]))
     if isinstance(t_index, bool) or not isinstance(t_index, (int, np.integer)):
         raise TypeError(f"t_index must be an integer sample index, got {t_index!r}")
     if not 0 <= t_index < n:
         raise ValueError(f"t_index={t_index} is outside the {n} samples (0..{n - 1})")
-    with _recursion_room(formula):
+    with recursion_room(formula):
         out = _Symbolic(pos, grid, boxes, k).value(formula, int(t_index), None)
     kind = type(pos[0])
     return kind(out) if isinstance(out, float) else out

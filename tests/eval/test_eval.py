@@ -219,6 +219,11 @@ def test_the_shipped_replay_directory_replays(tmp_path):
         (["--method", "autotamp", "--llm", "anthropic:claude-sonnet-4-5"], "ANTHROPIC_API_KEY"),
         (["--llm", "nope:x"], "unknown LLM kind 'nope'"),
         (["--workers", "0"], "--workers must be at least 1"),
+        (["--cases", ""], "empty case selection"),
+        (["--cases", "400:"], "selects no case of Wall"),
+        (["--cases", "Wall/i9/t01/p01/s1"], "no case 'Wall/i9/t01/p01/s1' in Wall"),
+        (["--method", "saycan", "--llm", "replay:examples/replay"], "saycan is single-robot"),
+        (["--progress-every", "0"], "--progress-every must be positive"),
     ],
 )
 def test_bad_arguments_give_one_line_and_exit_2(args, fragment, tmp_path):
@@ -230,12 +235,28 @@ def test_bad_arguments_give_one_line_and_exit_2(args, fragment, tmp_path):
     assert len(message) == 1 and fragment in message[0], result.stderr
 
 
+def test_negative_slices_and_case_ids_select_cases(tmp_path, capsys):
+    out = tmp_path / "run"
+    last = dataset.load("Wall")[-1]
+    args = ["eval", "--scenario", "Wall", "--out", str(out), "--no-pictures", "--workers", "1"]
+    assert main([*args, "--cases", "-1:"]) == 0
+    assert [r["case_id"] for r in rows(out)] == [last.id]
+    err = capsys.readouterr().err
+    assert "1 pair, 0 done already, 1 to run" in err
+    assert "ran 1 of 1 pairs" in err and "1 succeeded" in err
+    # The same pair by its id (another --cases text: --force): nothing to run.
+    assert main([*args, "--cases", last.id, "--force"]) == 0
+    err = capsys.readouterr().err
+    assert "nothing left to run: all 1 pairs were done already" in err
+    assert len(rows(out)) == 1
+
+
 def test_report_command_and_pictures(tmp_path):
     out = tmp_path / "run"
     assert main(["eval", "--scenario", "ChipsChallenge", "--cases", "0:1", "--out", str(out)]) == 0
     assert (out / "index.html").exists()
-    pictures = list((out / "pictures").rglob("*.png"))
-    assert pictures and pictures[0].read_bytes()[:4] == b"\x89PNG"
+    pictures = list((out / "pictures").rglob("*.svg"))
+    assert pictures and pictures[0].read_text().startswith("<svg")
     assert main(["report", str(out), "--no-pictures"]) == 0
     assert main(["report", str(tmp_path / "empty")]) == 2
 
