@@ -21,6 +21,7 @@ planning problems are used instead (``--cases`` of them spread over the list,
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import platform
