@@ -5,6 +5,7 @@ Fake LLM services on 127.0.0.1 only; every wait is bounded.
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import socket
@@ -45,6 +46,18 @@ def reference_answers(request: dict) -> dict:
         if case.instruction in prompt:
             return chat_completion(f"STL: {to_preorder(parse(case.reference_stl))}")
     return chat_completion("STL: F enter(Kitchen)")
+
+
+def slowing_after(n: int, seconds: float):
+    """``reference_answers`` that sleeps ``seconds`` before each answer after the n-th."""
+    calls = itertools.count(1)
+
+    def answer(request: dict) -> dict:
+        if next(calls) > n:
+            time.sleep(seconds)
+        return reference_answers(request)
+
+    return answer
 
 
 def translator_service(port: int) -> FakeServer:
@@ -129,7 +142,10 @@ def test_service_killed_mid_run_then_back_gives_the_uninterrupted_result(tmp_pat
     args = [*TRANSLATE, "--cases", "0:6", "--llm", spec, "--llm-retries", "1", "--workers", "1"]
     interrupted, clean = tmp_path / "interrupted", tmp_path / "clean"
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2])}
-    with translator_service(port):
+    # After its first answers (the pre-flight call and two pairs) the service slows down, so
+    # that the run cannot finish before the test takes the service away, however fast the
+    # machine is.
+    with FakeServer(default=(200, slowing_after(3, 0.5)), port=port):
         proc = subprocess.Popen(
             [sys.executable, "-m", "agents.cli", "eval", *args, "--out", str(interrupted)],
             env=env,
