@@ -30,6 +30,7 @@ from planners.stl.formula import (
     NotEnter,
     Or,
     Until,
+    chain_operands,
     conjuncts,
 )
 
@@ -317,18 +318,6 @@ def normal_form(formula: Formula, horizon: float) -> Formula:
     return out
 
 
-def _disjuncts(node: Formula) -> list[Formula]:
-    out: list[Formula] = []
-    stack = [node]
-    while stack:
-        n = stack.pop()
-        if isinstance(n, Or):
-            stack += [n.right, n.left]
-        else:
-            out.append(n)
-    return out
-
-
 def rebuild(node: Formula, kids: list[Formula]) -> Formula:
     """``node`` with its children replaced by ``kids`` (same operator and interval)."""
     if isinstance(node, Until):
@@ -361,7 +350,7 @@ def _without_agents(formula: Formula) -> Formula:
 def _agent_symmetric(node: Or) -> Formula | None:
     """The common shape of a disjunction whose disjuncts differ only in agent indices
     (each naming robots), read with bare atoms; None for any other disjunction."""
-    parts = _disjuncts(node)
+    parts = [p for p, _count in chain_operands(node)]
     if not all(p.agents() for p in parts):
         return None
     shapes = {_without_agents(p) for p in parts}
