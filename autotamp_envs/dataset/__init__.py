@@ -43,14 +43,22 @@ def groups() -> dict[str, tuple[str, ...]]:
     return {g: tuple(names) for g, names in out.items()}
 
 
-def group_scenario(group: str) -> Scenario:
-    """The scenario whose geometry and limits a group's cases are built on: its first
-    member with a hard time limit, else its first member."""
+def _members(group: str) -> tuple[str, ...]:
     members = groups().get(group)
     if not members:
         raise ValueError(f"unknown dataset group {group!r}; groups: {', '.join(groups())}")
-    limited = [n for n in members if scenario_class(n).hard_time_limit]
-    return get_scenario((limited or list(members))[0])
+    return members
+
+
+def limited_members(group: str) -> tuple[str, ...]:
+    """The group's scenarios with a hard time limit (each stores a limit per case)."""
+    return tuple(n for n in _members(group) if scenario_class(n).hard_time_limit)
+
+
+def group_scenario(group: str) -> Scenario:
+    """The scenario whose geometry and limits a group's cases are built on: its first
+    member with a hard time limit, else its first member."""
+    return get_scenario((limited_members(group) or _members(group))[0])
 
 
 @dataclass(frozen=True)

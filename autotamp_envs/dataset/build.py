@@ -25,7 +25,9 @@ from typing import Any
 
 import numpy as np
 
-from autotamp_envs.registry import get_scenario, scenario_class
+from autotamp_envs.dataset import group_scenario, limited_members
+from autotamp_envs.dataset import groups as all_groups
+from autotamp_envs.registry import get_scenario
 from autotamp_envs.scenario import LIMIT_SPEED_FRACTION, Task
 
 #: The one seed every draw comes from (each case gets its own stream of it).
@@ -33,24 +35,11 @@ SEED = 20230913
 VERSION = 1
 
 
-def _group_scenario(group: str) -> Any:
-    from autotamp_envs.dataset import group_scenario
-
-    return group_scenario(group)
-
-
-def _limited(group: str) -> tuple[str, ...]:
-    """Scenario names of a group that have a hard time limit (one stored limit each)."""
-    from autotamp_envs.dataset import groups
-
-    return tuple(n for n in groups()[group] if scenario_class(n).hard_time_limit)
-
-
 def case_rng(
     group: str, instance: int, task: int, paraphrase: int, draw: int
 ) -> np.random.Generator:
     """The random stream of one case: the seed and the case's coordinates, nothing else."""
-    code = type(_group_scenario(group)).case_seed_code()
+    code = type(group_scenario(group)).case_seed_code()
     return np.random.default_rng([SEED, code, instance, task, paraphrase, draw])
 
 
@@ -100,7 +89,7 @@ def hand_made_plan(
     group: str, case: dict[str, Any], speed: float
 ) -> tuple[list[np.ndarray], str] | None:
     """The scenario's hand-made plan of a case at ``speed`` and its label, where it has one."""
-    sc = _group_scenario(group)
+    sc = group_scenario(group)
     task = _task(case, "")
     return sc.case_reference_plan(
         case["instance"], case["task"], case["draw"], task.starts, task.goals, speed
@@ -122,7 +111,7 @@ def reference_plans(
     from planners import STLPlanner, verify
     from planners.planning.verify import retime_segments
 
-    sc = _group_scenario(group)
+    sc = group_scenario(group)
     inst = sc.instances[case["instance"]]
     speed = LIMIT_SPEED_FRACTION * inst.vmax
     problem = sc.planning_problem(
@@ -195,7 +184,7 @@ def case_key(instance: int, task: int, paraphrase: int, draw: int) -> str:
 
 def skeleton(group: str) -> dict[str, Any]:
     """Tasks and cases of a group with their draws, before any time limit."""
-    sc = _group_scenario(group)
+    sc = group_scenario(group)
     tasks = []
     cases = []
     instructions = sc.instructions()
@@ -263,8 +252,6 @@ def build(
     written while any case lacks a verified reference plan: those cases are
     listed and a ``RuntimeError`` raised.
     """
-    from autotamp_envs.dataset import groups as all_groups
-
     durations = durations or reference_duration
     out_path = Path(path) if path is not None else data_path()
     known: dict[str, dict[str, Any]] = {}
@@ -289,8 +276,8 @@ def build(
         t0 = time.perf_counter()
         sk = skeleton(group)
         formulas = {t["task"]: t["reference_stl"] for t in sk["tasks"]}
-        sc = _group_scenario(group)
-        limited = _limited(group)
+        sc = group_scenario(group)
+        limited = limited_members(group)
         keys: dict[str, str] = {}
         todo = []
         if limited:
