@@ -34,6 +34,8 @@ from typing import Any
 
 import numpy as np
 
+from agents.eval.slices import spread
+
 
 @dataclass
 class Case:
@@ -89,9 +91,7 @@ def _dataset_cases(name: str, cases: int) -> list[Case] | None:
         key = (c.instance, c.task.formula, c.task.starts, c.task.goals, c.task.time_limit)
         unique.setdefault(key, c)
     picked = list(unique.values())
-    if 0 < cases < len(picked):
-        idx = np.unique(np.linspace(0, len(picked) - 1, cases).round().astype(int))
-        picked = [picked[k] for k in idx]
+    picked = [picked[k] for k in spread(len(picked), cases or None)]
     return [
         Case(name, c.instance, c.draw, f"t{c.task_number:02d}", c.task, c.task.formula)
         for c in picked

@@ -73,3 +73,13 @@ def select(items: Sequence[T], spec: str | None, ids: Sequence[str] | None = Non
         elif entry in position:
             picked.append(position[entry])
     return [items[i] for i in dict.fromkeys(picked)]
+
+
+def spread(n: int, limit: int | None) -> list[int]:
+    """``limit`` indices spread evenly over ``range(n)`` (all of them without a limit)."""
+    import numpy as np
+
+    if limit is None or limit >= n:
+        return list(range(n))
+    picks = np.linspace(0, n - 1, limit).round().astype(int)
+    return sorted(set(picks.tolist()))

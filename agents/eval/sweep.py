@@ -134,14 +134,6 @@ def sweep_case(job: dict[str, Any]) -> dict[str, Any]:
     return solve_case(job["scenario"], job["case"], timeout=job["planner_timeout"])
 
 
-def spread(n: int, limit: int | None) -> list[int]:
-    """``limit`` indices spread evenly over ``range(n)`` (all of them without a limit)."""
-    if limit is None or limit >= n:
-        return list(range(n))
-    picks = np.linspace(0, n - 1, limit).round().astype(int)
-    return sorted(set(picks.tolist()))
-
-
 def sweep(
     scenarios: Sequence[str],
     *,
@@ -158,6 +150,7 @@ def sweep(
     """
     from agents.eval.progress import Progress
     from agents.eval.runner import execute
+    from agents.eval.slices import spread
     from agents.eval.store import ResultStore, settled
     from autotamp_envs import dataset
 
