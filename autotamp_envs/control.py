@@ -30,10 +30,10 @@ from autotamp_envs.checker import (
     task_failures,
 )
 from autotamp_envs.plans import PlanError, read_plan, stand_still
-from autotamp_envs.progress import Progress
 from autotamp_envs.scenario import Scenario, Task
 from autotamp_envs.sim import World, execute_plans
 from autotamp_envs.spaces import WaypointPlan
+from autotamp_envs.task_progress import Progress
 
 CONTROLS = ("waypoints", "velocity")
 

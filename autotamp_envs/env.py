@@ -28,10 +28,10 @@ from autotamp_envs.checker import Outcome
 from autotamp_envs.control import CONTROLS, VelocityControl, WaypointControl
 from autotamp_envs.observation import OBSERVATIONS, ArrayObservation, DictObservation
 from autotamp_envs.plans import MAX_WAYPOINTS
-from autotamp_envs.progress import feature_count
 from autotamp_envs.reward import REWARDS, goal_margin, plan_reward, potential, velocity_reward
 from autotamp_envs.scenario import Instance, Scenario, Task
 from autotamp_envs.sim import World
+from autotamp_envs.task_progress import feature_count
 from autotamp_envs.text import attempt_head, describe, episode_head, feedback_lines
 
 FEEDBACKS = ("physical", "full")

@@ -9,7 +9,7 @@ in metres, clipped to the workspace widened by 1 m. Without the text
 ``observation="array"``: one flat ``float32`` vector, no text, for RL
 libraries (:class:`ArrayObservation` lists its layout). Coordinates are
 scaled so the workspace spans [-1, 1], speeds by vmax, times by the horizon;
-it carries the task progress of :mod:`autotamp_envs.progress`.
+it carries the task progress of :mod:`autotamp_envs.task_progress`.
 """
 
 from __future__ import annotations
@@ -19,8 +19,8 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from autotamp_envs.progress import feature_count
 from autotamp_envs.scenario import Scenario, Task
+from autotamp_envs.task_progress import feature_count
 from autotamp_envs.text import CHARSET, MAX_TEXT_LENGTH
 
 OBSERVATIONS = ("dict", "array")
@@ -106,7 +106,7 @@ class ArrayObservation:
     positions ``(n, 2)``, velocities ``(n, 2)``, time left ``(1,)``, goal points
     ``(n, 2)`` and their mask ``(n,)``, region boxes ``(R, 4)`` and mask ``(R,)``,
     obstacle boxes ``(O, 4)`` and mask ``(O,)``, task progress ``(n, P)``
-    (:func:`autotamp_envs.progress.feature_count`), and, for a robot's own
+    (:func:`autotamp_envs.task_progress.feature_count`), and, for a robot's own
     observation in the parallel env (``per_agent``), its one-hot index ``(n,)``.
     Padding (instances with fewer regions or obstacles) is zero with mask 0.
     """

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from autotamp_envs.geometry import Box, Point
+from autotamp_envs.routes import Box, Point
 from autotamp_envs.text import num
 
 #: Most waypoints accepted per robot and attempt (rows given; an implicit start is extra).

@@ -36,7 +36,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from autotamp_envs.geometry import Box, Point
+from autotamp_envs.routes import Box, Point
 
 REWARDS = ("robustness", "sparse")
 #: Weight of the potential's change.

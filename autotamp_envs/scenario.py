@@ -24,7 +24,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from autotamp_envs.geometry import Box, Point, as_box, distance_to_box, timed_polyline
+from autotamp_envs.routes import Box, Point, as_box, distance_to_box, timed_polyline
 
 #: The hard time limit, where the paper derives it, is the duration of the
 #: correct trajectory when moving at this fraction of vmax (paper, section IV).

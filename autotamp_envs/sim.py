@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import pymunk
 
-from autotamp_envs.geometry import Box
+from autotamp_envs.routes import Box
 
 ROBOT, WALL = 1, 2
 BOUNDARY_NAME = "workspace boundary"

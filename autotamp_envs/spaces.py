@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from autotamp_envs.geometry import Box
+from autotamp_envs.routes import Box
 
 
 class WaypointPlan(spaces.Space[np.ndarray]):

@@ -7,12 +7,12 @@ import sys
 
 import pytest
 
-from agents.cli import main
+from autotamp.cli import main
 
 
 def run(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run(
-        [sys.executable, "-m", "agents.cli", *args], capture_output=True, text=True, timeout=60
+        [sys.executable, "-m", "autotamp.cli", *args], capture_output=True, text=True, timeout=60
     )
 
 
@@ -67,7 +67,7 @@ def test_eval_help_lists_methods_scenarios_and_defaults():
     assert "saycan" in result.stdout and "single-robot" in result.stdout
     for default in ("default: runs/eval", "default: 5400", "default: oracle", "replay:DIR[#MODEL]"):
         assert default in " ".join(result.stdout.split()), default
-    from agents.cli import build_parser
+    from autotamp.cli import build_parser
 
     commands = next(a for a in build_parser()._actions if a.dest == "command")
     bare = [a.dest for a in commands.choices["eval"]._actions if not a.help]
@@ -95,7 +95,7 @@ def test_stl_check_of_a_unicode_digit_is_a_problem_not_a_traceback():
 
 def test_dataset_ids_into_a_closed_pipe_is_quiet():
     pipe = subprocess.run(
-        f"{sys.executable} -m agents.cli dataset --ids | head -3",
+        f"{sys.executable} -m autotamp.cli dataset --ids | head -3",
         shell=True,
         capture_output=True,
         text=True,

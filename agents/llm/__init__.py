@@ -8,7 +8,8 @@
 Backends are imported only when built, so no SDK loads unless used.
 """
 
-from agents.llm.base import (
+from agents.llm.cache import CachedClient
+from agents.llm.client import (
     MAX_ANSWER_CHARS,
     BadResponseError,
     Completion,
@@ -23,11 +24,10 @@ from agents.llm.base import (
     ServiceError,
     make_request,
 )
-from agents.llm.cache import CachedClient
 from agents.llm.external import AnswerTimeoutError, FilesClient, HumanClient
 from agents.llm.pricing import PRICES, cost_usd
 from agents.llm.scripted import ScriptedClient
-from agents.llm.spec import make_client
+from agents.llm.spec_string import make_client
 
 
 def __getattr__(name: str):

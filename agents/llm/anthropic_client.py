@@ -17,7 +17,7 @@ import os
 import time
 from collections.abc import Mapping, Sequence
 
-from agents.llm.base import (
+from agents.llm.client import (
     BadResponseError,
     Completion,
     Message,

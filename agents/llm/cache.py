@@ -18,7 +18,7 @@ import tempfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from agents.llm.base import (
+from agents.llm.client import (
     Completion,
     LLMClient,
     LLMError,

@@ -23,7 +23,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TextIO
 
-from agents.llm.base import Completion, LLMError, Message, Request, make_request
+from agents.llm.client import Completion, LLMError, Message, Request, make_request
 
 END_OF_ANSWER = "."
 

@@ -25,7 +25,7 @@ import urllib.request
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from agents.llm.base import (
+from agents.llm.client import (
     MAX_ANSWER_CHARS,
     BadResponseError,
     Completion,

@@ -5,7 +5,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Sequence
 
-from agents.llm.base import (
+from agents.llm.client import (
     Completion,
     LLMError,
     Message,

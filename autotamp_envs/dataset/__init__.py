@@ -27,8 +27,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from autotamp_envs.geometry import Point
 from autotamp_envs.registry import get_scenario, scenario_class, scenario_names
+from autotamp_envs.routes import Point
 from autotamp_envs.scenario import Scenario, Task, load_data
 
 #: The file the built-in cases are read from (under ``autotamp_envs/data``).

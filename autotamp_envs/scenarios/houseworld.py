@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from autotamp_envs.geometry import (
+from autotamp_envs.routes import (
     Box,
     Point,
     as_box,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from autotamp_envs.geometry import as_box
+from autotamp_envs.routes import as_box
 from autotamp_envs.scenario import (
     Instance,
     Region,

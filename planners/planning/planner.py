@@ -38,10 +38,10 @@ from planners.planning.nlp import (
     predicted_rho_build,
 )
 from planners.planning.problem import PlanningProblem, inside_box
+from planners.planning.reading import normal_form, read_task
 from planners.planning.result import PlanResult
 from planners.planning.roadmap import RoadmapTimeout
 from planners.planning.seeding import Candidate, SeedBuilder, beam_search, region_margin
-from planners.planning.spec import normal_form, read_task
 from planners.planning.verify import (
     Verification,
     compact,

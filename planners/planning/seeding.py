@@ -1,7 +1,7 @@
 """Discrete search over visit orders and agent-to-target assignments.
 
 A candidate is, per agent, a sequence of targets (regions to visit, from
-:mod:`planners.planning.spec`). It becomes a timed plan by chaining shortest
+:mod:`planners.planning.reading`). It becomes a timed plan by chaining shortest
 collision-free paths (:mod:`planners.planning.roadmap`) at a fraction of vmax,
 dwelling where the formula asks to stay, and ending at the goal. Candidates
 are ranked by *exact* robustness of each top-level conjunct (the sum of their
@@ -23,8 +23,8 @@ import numpy as np
 
 from planners.planning.geometry import interpolate, segments_hit_boxes, shrink_box
 from planners.planning.problem import PlanningProblem
+from planners.planning.reading import Target, TaskReading
 from planners.planning.roadmap import Roadmap
-from planners.planning.spec import Target, TaskReading
 from planners.planning.verify import hold_until, required_duration
 from planners.stl.formula import EachAgent, Finally, Formula
 from planners.stl.robustness import robustness_of_parts

@@ -91,7 +91,7 @@ def hold_until(waypoints: list[np.ndarray], end: float) -> list[np.ndarray]:
 
 def required_duration(problem: PlanningProblem) -> float:
     """The shortest plan for which every bounded window fits (capped at the horizon)."""
-    from planners.planning.spec import formula_span
+    from planners.planning.reading import formula_span
 
     return min(formula_span(problem.formula), problem.horizon)
 

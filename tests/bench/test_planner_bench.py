@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from agents.bench import planner as bench
+from autotamp.bench import planner_speed as bench
 from planners.stl import parse
 
 

@@ -6,7 +6,7 @@ import importlib.util
 import json
 from pathlib import Path
 
-from agents.bench import env as bench
+from autotamp.bench import env_speed as bench
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agents.bench import stl as bench
+from autotamp.bench import robustness_speed as bench
 from planners.stl import parse, robustness_signal
 
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 import autotamp_envs
-from agents.dataset_command import main as dataset_main
+from autotamp.dataset_command import main as dataset_main
 from autotamp_envs import dataset
 from autotamp_envs.dataset import build
 from planners.stl import check_syntax, parse

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import autotamp_envs
-from agents.eval.sweep import solve_case
+from autotamp.eval.sweep import solve_case
 from autotamp_envs import dataset
 
 #: (scenario, case id): quick ones, spread over instances, tasks and start ranges.

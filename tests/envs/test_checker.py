@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import autotamp_envs
-from autotamp_envs.geometry import distance_to_box
+from autotamp_envs.routes import distance_to_box
 
 from .helpers import ALL, INSTANCES, all_violations, reference_actions
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import autotamp_envs
-from autotamp_envs.geometry import boxes_overlap, distance_to_box
+from autotamp_envs.routes import boxes_overlap, distance_to_box
 from autotamp_envs.scenario import load_data
 from planners.stl import parse
 

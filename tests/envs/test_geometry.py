@@ -6,7 +6,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from autotamp_envs.geometry import contains, polyline_length, shortest_visit_path, timed_polyline
+from autotamp_envs.routes import contains, polyline_length, shortest_visit_path, timed_polyline
 
 coord = st.floats(-3.0, 3.0)
 

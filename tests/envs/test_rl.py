@@ -13,7 +13,7 @@ from pettingzoo.test import api_test, parallel_api_test
 from pettingzoo.utils.conversions import parallel_to_aec
 
 import autotamp_envs
-from autotamp_envs.progress import Progress
+from autotamp_envs.task_progress import Progress
 from planners.stl import parse
 from planners.stl.robustness import robustness
 

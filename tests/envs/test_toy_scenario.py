@@ -21,7 +21,7 @@ from pettingzoo.test import parallel_api_test
 
 import autotamp_envs
 from autotamp_envs import Scenario, dataset, register_scenario, unregister_scenario
-from autotamp_envs.geometry import timed_polyline
+from autotamp_envs.routes import timed_polyline
 
 ROOT = Path(__file__).resolve().parents[2]
 PLUGIN = "tests.envs.toy_scenario"
@@ -96,7 +96,7 @@ def test_autotamp_eval_runs_it_through_a_plugin(toy: type[Scenario], tmp_path: P
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     out = tmp_path / "run"
     proc = subprocess.run(
-        [sys.executable, "-m", "agents.cli", "eval", "--plugin", PLUGIN, "--scenario",
+        [sys.executable, "-m", "autotamp.cli", "eval", "--plugin", PLUGIN, "--scenario",
          "ToyRooms", "--method", "oracle", "--workers", "1", "--out", str(out),
          "--no-pictures"],
         capture_output=True, text=True, timeout=300, env=env, cwd=ROOT,

@@ -12,9 +12,9 @@ from pathlib import Path
 
 import pytest
 
-from agents.cli import main
-from agents.eval.report import Report
-from agents.eval.store import ResultStore
+from autotamp.cli import main
+from autotamp.eval.store import ResultStore
+from autotamp.eval.tables import Report
 from autotamp_envs import dataset
 from planners.stl import parse, to_preorder
 
@@ -25,7 +25,7 @@ def cli(*args: str, timeout: float = 600) -> subprocess.CompletedProcess:
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     env.pop("ANTHROPIC_API_KEY", None)
     return subprocess.run(
-        [sys.executable, "-m", "agents.cli", *args],
+        [sys.executable, "-m", "autotamp.cli", *args],
         capture_output=True,
         text=True,
         timeout=timeout,
@@ -125,7 +125,7 @@ def test_resume_after_kill_matches_an_uninterrupted_run(tmp_path):
     ]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     proc = subprocess.Popen(
-        [sys.executable, "-m", "agents.cli", *args, "--out", str(crashed)],
+        [sys.executable, "-m", "autotamp.cli", *args, "--out", str(crashed)],
         env=env,
         cwd=ROOT,
         start_new_session=True,

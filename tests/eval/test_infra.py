@@ -14,12 +14,12 @@ import time
 import numpy as np
 import pytest
 
-from agents.eval.pool import run_local
-from agents.eval.progress import Progress
-from agents.eval.report import Report, wilson_interval
-from agents.eval.runner import execute
-from agents.eval.slices import case_ids, select
-from agents.eval.store import ResultStore
+from autotamp.eval.pool import run_local
+from autotamp.eval.progress_bar import Progress
+from autotamp.eval.runner import execute
+from autotamp.eval.slices import case_ids, select
+from autotamp.eval.store import ResultStore
+from autotamp.eval.tables import Report, wilson_interval
 
 ITEMS = list(range(10))
 
@@ -114,8 +114,8 @@ def test_execute_skips_finished_pairs(tmp_path):
 RUN_SCRIPT = textwrap.dedent(
     """
     import sys
-    from agents.eval.runner import execute
-    from agents.eval.store import ResultStore
+    from autotamp.eval.runner import execute
+    from autotamp.eval.store import ResultStore
     jobs = [{"method": "sq", "scenario": "s", "case": i, "model": None, "sleep": 0.2}
             for i in range(12)]
     execute(jobs, "tests.eval.jobs:square", ResultStore(sys.argv[1]), workers=2)

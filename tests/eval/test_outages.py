@@ -16,11 +16,11 @@ from pathlib import Path
 
 import pytest
 
-from agents.eval.errors import is_error
-from agents.eval.lock import DirectoryBusyError, RunLock
-from agents.eval.report import Report
-from agents.eval.runner import RunStopped, execute
-from agents.eval.store import ResultStore, settled
+from autotamp.eval.errors import is_error
+from autotamp.eval.lock import DirectoryBusyError, RunLock
+from autotamp.eval.runner import RunStopped, execute
+from autotamp.eval.store import ResultStore, settled
+from autotamp.eval.tables import Report
 from autotamp_envs import dataset
 from planners.stl import parse, to_preorder
 from tests.eval.test_eval import cli, keyed
@@ -147,7 +147,7 @@ def test_service_killed_mid_run_then_back_gives_the_uninterrupted_result(tmp_pat
     # machine is.
     with FakeServer(default=(200, slowing_after(3, 0.5)), port=port):
         proc = subprocess.Popen(
-            [sys.executable, "-m", "agents.cli", "eval", *args, "--out", str(interrupted)],
+            [sys.executable, "-m", "autotamp.cli", "eval", *args, "--out", str(interrupted)],
             env=env,
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
@@ -210,7 +210,7 @@ def test_a_second_concurrent_run_refuses_and_names_the_first(tmp_path):
     args = ["eval", "--scenario", "Wall", "--cases", "0:6", "--workers", "1", "--no-pictures"]
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2])}
     first = subprocess.Popen(
-        [sys.executable, "-m", "agents.cli", *args, "--out", str(out)],
+        [sys.executable, "-m", "autotamp.cli", *args, "--out", str(out)],
         env=env,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
@@ -309,7 +309,7 @@ def test_the_key_is_in_no_output_file(tmp_path, kind):
             [
                 sys.executable,
                 "-m",
-                "agents.cli",
+                "autotamp.cli",
                 "eval",
                 *TRANSLATE,
                 "--cases",

@@ -13,12 +13,12 @@ from pathlib import Path
 
 import pytest
 
-from agents.cli import main
-from agents.eval.compare import compare
-from agents.eval.pictures import episode_svg, series_svg
-from agents.eval.site import reason_kind, write_site
-from agents.eval.store import ResultStore
-from agents.eval.webpage import token_diff
+from autotamp.cli import main
+from autotamp.eval.store import ResultStore
+from autotamp.report.compare import compare
+from autotamp.report.pictures import episode_svg, series_svg
+from autotamp.report.site import reason_kind, write_site
+from autotamp.report.webpage import token_diff
 from autotamp_envs import dataset
 from autotamp_envs.registry import get_scenario
 
@@ -149,7 +149,7 @@ def test_pictures_draw_plan_and_execution_apart():
 def test_velocity_episodes_get_reward_and_robustness_plots(tmp_path):
     import numpy as np
 
-    from agents.eval.velocity import velocity_episode, write_velocity_run
+    from autotamp.eval.velocity import velocity_episode, write_velocity_run
 
     def east(obs, env):  # every robot drives east at half speed
         return {a: np.array([0.5 * env.instance.vmax, 0.0]) for a in env.agents}
@@ -285,7 +285,7 @@ def test_bench_report_times_a_grown_run(runs, capsys):
 
 
 def test_a_planner_failure_is_told_in_words():
-    from agents.eval.casepage import planner_note
+    from autotamp.report.casepage import planner_note
 
     solved = {"kind": "planner", "status": "solved", "message": ""}
     late = {"kind": "planner", "status": "timeout", "message": "ran out of time; best plan: ..."}

@@ -15,10 +15,10 @@ from pathlib import Path
 import pytest
 
 from agents import make_agent
-from agents.cli import main
 from agents.episode import make_env, run_episode
-from agents.eval.store import ResultStore
 from agents.llm import AnswerTimeoutError, FilesClient, HumanClient, LLMError, make_client
+from autotamp.cli import main
+from autotamp.eval.store import ResultStore
 from autotamp_envs import dataset
 from planners.stl import parse, to_preorder
 
@@ -192,7 +192,7 @@ def test_eval_with_the_human_backend_on_a_pseudo_terminal(tmp_path):
         os.chdir(ROOT)
         args = ["eval", "--method", "translate", "--scenario", "HouseWorld1", "--cases", "0"]
         args += ["--llm", "human", "--workers", "1", "--no-pictures", "--out", str(out)]
-        os.execv(sys.executable, [sys.executable, "-m", "agents.cli", *args])
+        os.execv(sys.executable, [sys.executable, "-m", "autotamp.cli", *args])
     seen = b""
     deadline = time.monotonic() + 300
     typed = False

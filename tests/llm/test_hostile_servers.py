@@ -23,7 +23,7 @@ from agents.llm import (
     ServiceError,
     make_client,
 )
-from agents.llm.base import redact
+from agents.llm.client import redact
 from tests.llm.fake_server import FakeServer, Raw, Truncated, anthropic_message, chat_completion
 
 USER = [{"role": "user", "content": "Go to the kitchen."}]

@@ -10,18 +10,18 @@ import numpy as np
 import pytest
 
 import autotamp_envs
-from agents.bench.random_problems import (
+from autotamp.bench.random_problems import (
     MAX_DEPTH,
     OPERATOR_CLASSES,
     generate,
     nesting_depth,
     operator_classes,
 )
-from agents.bench.rewrites import EQUIVALENT, STRONGER, rewrites
+from autotamp.bench.rewrites import EQUIVALENT, STRONGER, rewrites
 from autotamp_envs import dataset
 from autotamp_envs.scenarios.houseworld import TASK_FORMULAS
 from planners.planning import PlanningProblem, STLPlanner, verify
-from planners.planning.spec import normal_form, read_task
+from planners.planning.reading import normal_form, read_task
 from planners.planning.verify import dense_trajectories
 from planners.stl import parse, robustness
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agents.bench.limits import measure_in_child
+from autotamp.bench.limits import measure_in_child
 from planners import PlanningProblem, STLPlanner
 from planners.planning import geometry
 

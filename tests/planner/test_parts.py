@@ -23,8 +23,8 @@ from planners.planning.nlp import (
     split_for_faces,
     window_signature,
 )
+from planners.planning.reading import read_task
 from planners.planning.roadmap import Roadmap
-from planners.planning.spec import read_task
 from planners.planning.verify import keep_mask, retimed
 from planners.stl import parse
 

@@ -14,7 +14,7 @@ from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
-from agents.eval.errors import is_error
+from autotamp.eval.errors import is_error
 
 KEY_FIELDS = ("method", "scenario", "case", "model")
 

@@ -19,7 +19,7 @@ ERROR_KINDS = ("llm", "replay_miss", "disk", "worker_crash")
 
 def error_kind(error: BaseException) -> str | None:
     """The infrastructure kind of an exception raised by a pair, or None for the method's own."""
-    from agents.llm.base import LLMError, ReplayMissError
+    from agents.llm.client import LLMError, ReplayMissError
 
     if isinstance(error, ReplayMissError):
         return "replay_miss"

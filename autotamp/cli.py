@@ -14,11 +14,17 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 BENCHMARKS = {
-    "planner": ("agents.bench.planner", "the STL planner on each scenario's reference tasks"),
-    "env": ("agents.bench.env", "simulation speed of the environments"),
-    "limits": ("agents.bench.limits", "the planner's time and memory on very large problems"),
-    "report": ("agents.bench.report", "time to write the report site of a run"),
-    "stl": ("agents.bench.stl", "STL robustness offline and online against baselines"),
+    "planner": (
+        "autotamp.bench.planner_speed",
+        "the STL planner on each scenario's reference tasks",
+    ),
+    "env": ("autotamp.bench.env_speed", "simulation speed of the environments"),
+    "limits": ("autotamp.bench.limits", "the planner's time and memory on very large problems"),
+    "report": ("autotamp.bench.report_speed", "time to write the report site of a run"),
+    "stl": (
+        "autotamp.bench.robustness_speed",
+        "STL robustness offline and online against baselines",
+    ),
 }
 
 
@@ -84,7 +90,7 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--form", choices=("auto", "infix", "preorder"), default="auto")
     check.set_defaults(run=_stl_check)
 
-    from agents.eval.command import add_eval_arguments, choices_text
+    from autotamp.eval.command import add_eval_arguments, choices_text
 
     evaluate = commands.add_parser(
         "eval",
@@ -128,13 +134,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _eval(args: argparse.Namespace) -> int:
-    from agents.eval.command import run_eval
+    from autotamp.eval.command import run_eval
 
     return run_eval(args)
 
 
 def _report(args: argparse.Namespace) -> int:
-    from agents.eval.command import run_report
+    from autotamp.eval.command import run_report
 
     return run_report(args.directories, out=args.out, pictures=not args.no_pictures)
 
@@ -149,7 +155,7 @@ def _version() -> str:
 
 
 def _dataset(args: argparse.Namespace) -> int:
-    from agents.dataset_command import main as dataset_main
+    from autotamp.dataset_command import main as dataset_main
 
     return int(dataset_main(args.args) or 0)
 
@@ -183,10 +189,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _main(argv: Sequence[str] | None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ["dataset"]:  # its own options, e.g. --case ID, go straight through
-        from agents.dataset_command import main as dataset_main
+        from autotamp.dataset_command import main as dataset_main
 
         return int(dataset_main(argv[1:]) or 0)
-    from agents.eval.command import attach_dash_values
+    from autotamp.eval.command import attach_dash_values
 
     parser = build_parser()
     args = parser.parse_args(attach_dash_values(argv))

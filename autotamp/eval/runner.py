@@ -5,10 +5,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-from agents.eval.errors import is_error
-from agents.eval.pool import Job, run_local, run_ray
-from agents.eval.progress import Progress
-from agents.eval.store import ResultStore, row_key
+from autotamp.eval.errors import is_error
+from autotamp.eval.pool import Job, run_local, run_ray
+from autotamp.eval.progress_bar import Progress
+from autotamp.eval.store import ResultStore, row_key
 
 #: Consecutive infrastructure errors after which a run stops (a dead service).
 ERROR_STREAK = 10

@@ -27,10 +27,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from planners.planning import PlanningProblem, verify
+from planners.planning.reading import conjuncts, rebuild, transform
 from planners.planning.roadmap import Roadmap
 from planners.planning.seeding import append_path
 from planners.planning.spacetime import pair_conflicts
-from planners.planning.spec import conjuncts, rebuild, transform
 from planners.planning.verify import dense_trajectories
 from planners.stl import robustness
 from planners.stl.formula import (

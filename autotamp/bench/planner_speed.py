@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.eval.slices import spread
+from autotamp.eval.slices import spread
 
 
 @dataclass
@@ -199,7 +199,7 @@ def format_table(summary: list[dict[str, Any]]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark, print the table, write the rows (``--json``)."""
-    from agents.bench import bench_parser
+    from autotamp.bench import bench_parser
     from autotamp_envs import scenario_names
 
     parser = bench_parser("autotamp bench planner", __doc__)
@@ -366,7 +366,7 @@ def _progress(row: dict[str, Any], quiet: bool, *labels: str) -> None:
 
 def run_random(args: argparse.Namespace, names: list[str]) -> tuple[list[dict], dict]:
     """``--cases`` (default 500 when 5 is left) random satisfiable problems, solved."""
-    from agents.bench.random_problems import generate
+    from autotamp.bench.random_problems import generate
 
     count = 500 if args.cases in (0, 5) else args.cases
     rows = []
@@ -393,7 +393,7 @@ def run_random(args: argparse.Namespace, names: list[str]) -> tuple[list[dict], 
 def run_rewrites(args: argparse.Namespace, names: list[str]) -> tuple[list[dict], dict]:
     """Each reference problem (``--cases`` per scenario) with its formula and every rewrite."""
     import autotamp_envs
-    from agents.bench.rewrites import rewrites
+    from autotamp.bench.rewrites import rewrites
 
     rows = []
     for name in names:

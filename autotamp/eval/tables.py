@@ -3,7 +3,7 @@
 Success rates come with their counts and a 95% Wilson score interval (it
 stays inside [0, 1] and behaves at 0% and 100%, where the normal
 approximation does not). Rows are (model, method) pairs in the paper's order.
-Pairs that could not run (infrastructure errors, :mod:`agents.eval.errors`)
+Pairs that could not run (infrastructure errors, :mod:`autotamp.eval.errors`)
 are not results: they are left out of the rates and counted beside them.
 """
 
@@ -18,8 +18,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from agents.eval.errors import is_error
-from agents.eval.store import settled
+from autotamp.eval.errors import is_error
+from autotamp.eval.store import settled
 
 TABLE_TITLES = ("Table I: single-agent scenarios", "Table II: multi-agent scenarios")
 

@@ -19,10 +19,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from agents.eval.casepage import case_page, reasons, verdict
-from agents.eval.pair import pair_folder
-from agents.eval.store import settled
-from agents.eval.webpage import esc, legend, page, table
+from autotamp.eval.pair import pair_folder
+from autotamp.eval.store import settled
+from autotamp.report.casepage import case_page, reasons, verdict
+from autotamp.report.webpage import esc, legend, page, table
 
 #: Points of an executed path drawn at most (paths are sampled at the simulation's rate).
 DRAWN_POINTS = 400
@@ -74,7 +74,7 @@ class Pair:
 
 
 def _label(method: str, model: str) -> str:
-    from agents.eval.report import method_label
+    from autotamp.eval.tables import method_label
 
     label = method_label(method)[1]
     return label if model == "-" else f"{label} ({model})"
@@ -107,7 +107,7 @@ def _thin(path: list[list[float]]) -> list[list[float]]:
 
 def _draw(out: Path, pair: Pair, episode: dict[str, Any], case: Any, fresh_after: float) -> None:
     """Writes the pair's pictures unless they are newer than its episode file."""
-    from agents.eval.pictures import episode_svg
+    from autotamp.report.pictures import episode_svg
     from autotamp_envs.registry import get_scenario
 
     steps = episode.get("steps") or [
@@ -189,7 +189,7 @@ def _series(episode: dict[str, Any] | None) -> str | None:
     """The reward and robustness plot of a velocity episode (``series`` in its file)."""
     if not episode or not episode.get("series"):
         return None
-    from agents.eval.pictures import series_svg
+    from autotamp.report.pictures import series_svg
 
     data = episode["series"]
     named = {k: v for k, v in data.items() if k != "t"}
@@ -213,7 +213,7 @@ def _command_lines(out: Path) -> list[str]:
 
 
 def _tables_html(rows: list[dict[str, Any]]) -> list[str]:
-    from agents.eval.report import Report, scenario_note, tables
+    from autotamp.eval.tables import Report, scenario_note, tables
 
     report = Report(rows)
     known = report.scenarios()
@@ -299,7 +299,7 @@ def write_site(
     out: str | os.PathLike, rows: list[dict[str, Any]], *, pictures: bool = True
 ) -> Path:
     """Writes the whole site of a run into ``out``; returns the path of ``index.html``."""
-    from agents.eval.report import Report
+    from autotamp.eval.tables import Report
 
     out = Path(out)
     pairs = build_pairs(out, rows, pictures=pictures)
@@ -319,7 +319,7 @@ def write_site(
         body.append("<pre>" + esc("\n".join(commands)) + "</pre>")
     body += ["<h2 id='tables'>Tables</h2>", *_tables_html([p.row for p in pairs])]
     if len(columns) > 1:
-        from agents.eval.compare import compare_rows
+        from autotamp.report.compare import compare_rows
 
         versus = compare_rows([("", out, [p.row for p in pairs])])
         body += [

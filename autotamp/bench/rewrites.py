@@ -12,7 +12,7 @@ forbids b before the first a); it is reported as its own kind.
 
 from __future__ import annotations
 
-from planners.planning.spec import conjuncts, transform
+from planners.planning.reading import conjuncts, transform
 from planners.stl.formula import (
     And,
     EachAgent,

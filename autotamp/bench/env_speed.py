@@ -137,7 +137,7 @@ def time_mpe2(steps: int, seed: int) -> dict[str, float] | None:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print the figures (``--json`` for one JSON object)."""
-    from agents.bench import bench_parser
+    from autotamp.bench import bench_parser
 
     parser = bench_parser("autotamp bench env", __doc__)
     parser.add_argument(

@@ -16,9 +16,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from agents.eval.casepage import verdict
-from agents.eval.pair import pair_folder
-from agents.eval.webpage import esc, page, table
+from autotamp.eval.pair import pair_folder
+from autotamp.report.casepage import verdict
+from autotamp.report.webpage import esc, page, table
 
 
 @dataclass(frozen=True)
@@ -28,7 +28,7 @@ class Column:
     method: str
 
     def title(self) -> str:
-        from agents.eval.report import method_label
+        from autotamp.eval.tables import method_label
 
         label = method_label(self.method)[1]
         model = "" if self.model == "-" else f", {self.model}"
@@ -80,7 +80,7 @@ class Comparison:
         return out
 
     def markdown(self) -> str:
-        from agents.eval.report import markdown_table
+        from autotamp.eval.tables import markdown_table
 
         diffs = self.differences()
         return "\n".join(
@@ -96,7 +96,7 @@ class Comparison:
 
 def compare(directories: Sequence[str | os.PathLike]) -> Comparison:
     """Reads every run's results; ``ValueError`` names a directory without results."""
-    from agents.eval.store import ResultStore, settled
+    from autotamp.eval.store import ResultStore, settled
 
     paths = [Path(d) for d in directories]
     for d in paths:
@@ -111,7 +111,7 @@ def compare(directories: Sequence[str | os.PathLike]) -> Comparison:
 
 def compare_rows(runs: Sequence[tuple[str, Path, list[dict[str, Any]]]]) -> Comparison:
     """The comparison of ``(label, directory, rows)`` runs, one row per pair each."""
-    from agents.eval.report import Report, tables
+    from autotamp.eval.tables import Report, tables
 
     columns: list[Column] = []
     outcomes: dict[tuple[str, int], dict[Column, tuple[str, dict[str, Any]]]] = {}

@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from agents.llm.base import LLMClient
+from agents.llm.client import LLMClient
 
 SPEC_FORMS = (
     "anthropic:MODEL, openai:URL#MODEL, replay:DIR[#MODEL], scripted:FILE, "

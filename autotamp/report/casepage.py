@@ -13,7 +13,7 @@ import json
 import math
 from typing import Any
 
-from agents.eval.webpage import esc, legend, page, table, token_diff
+from autotamp.report.webpage import esc, legend, page, table, token_diff
 
 #: Characters of a prompt shown before the reader opens it whole.
 PROMPT_EXCERPT = 600
@@ -21,7 +21,7 @@ PROMPT_EXCERPT = 600
 
 def verdict(row: dict[str, Any]) -> str:
     """``success``, ``failure`` (a result) or ``error`` (the pair could not run)."""
-    from agents.eval.errors import is_error
+    from autotamp.eval.errors import is_error
 
     if is_error(row):
         return "error"

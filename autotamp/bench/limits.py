@@ -86,7 +86,7 @@ def measure(kind: str, n: int, timeout: float) -> dict[str, Any]:
 def measure_in_child(kind: str, n: int, timeout: float) -> dict[str, Any]:
     """``measure`` in a fresh interpreter, so the peak memory is the problem's alone."""
     code = (
-        "import json, sys; from agents.bench.limits import measure; "
+        "import json, sys; from autotamp.bench.limits import measure; "
         f"print(json.dumps(measure({kind!r}, {n}, {timeout})))"
     )
     done = subprocess.run(

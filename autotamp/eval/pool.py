@@ -7,7 +7,7 @@ finishes, in completion order. A job past its time limit has its process
 killed (local) or its task cancelled (Ray) and is reported with
 ``{"error": "timeout", ...}``; a crashed worker is replaced and its job
 reported with ``error_kind`` ``"worker_crash"``, as are exceptions of the
-infrastructure (see :mod:`agents.eval.errors`). Neither stops the run.
+infrastructure (see :mod:`autotamp.eval.errors`). Neither stops the run.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from collections.abc import Callable, Iterable
 from multiprocessing.connection import wait
 from typing import Any
 
-from agents.eval.errors import error_kind
+from autotamp.eval.errors import error_kind
 
 Job = dict[str, Any]
 Result = dict[str, Any]

@@ -27,8 +27,8 @@ def _size(path: Path) -> int:
 
 def grow(directory: Path, n: int, into: Path) -> int:
     """Writes into ``into`` a run of up to ``n`` pairs made of ``directory``'s episodes."""
-    from agents.eval.pair import pair_folder
-    from agents.eval.store import ResultStore, settled
+    from autotamp.eval.pair import pair_folder
+    from autotamp.eval.store import ResultStore, settled
     from autotamp_envs import dataset
 
     rows = [r for r in settled(ResultStore(directory / "results.jsonl").rows())]
@@ -59,8 +59,8 @@ def grow(directory: Path, n: int, into: Path) -> int:
 
 
 def measure(directory: Path) -> dict[str, float]:
-    from agents.eval.site import write_site
-    from agents.eval.store import ResultStore
+    from autotamp.eval.store import ResultStore
+    from autotamp.report.site import write_site
 
     rows = list(ResultStore(directory / "results.jsonl").rows())
     pictures = directory / "pictures"
@@ -87,7 +87,7 @@ def measure(directory: Path) -> dict[str, float]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from agents.bench import bench_parser
+    from autotamp.bench import bench_parser
 
     parser = bench_parser("autotamp bench report", __doc__)
     parser.add_argument("directory", type=Path, help="the --out directory of an eval run")

@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from agents.eval.pair import pair_folder
-from agents.eval.store import ResultStore
+from autotamp.eval.pair import pair_folder
+from autotamp.eval.store import ResultStore
 
 #: A policy: (observations per robot, the environment) -> a velocity command per robot.
 Policy = Callable[[dict[str, Any], Any], dict[str, np.ndarray]]

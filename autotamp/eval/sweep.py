@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 #: The job function the pool imports in each worker.
-JOB_FUNCTION = "agents.eval.sweep:sweep_case"
+JOB_FUNCTION = "autotamp.eval.sweep:sweep_case"
 #: The method name sweep rows carry in the results file.
 METHOD = "reference-sweep"
 
@@ -148,10 +148,10 @@ def sweep(
     Rows go to ``OUT/results.jsonl``; rerunning resumes. Returns 0 when every
     case succeeded, 1 otherwise (the failures are printed).
     """
-    from agents.eval.progress import Progress
-    from agents.eval.runner import execute
-    from agents.eval.slices import spread
-    from agents.eval.store import ResultStore, settled
+    from autotamp.eval.progress_bar import Progress
+    from autotamp.eval.runner import execute
+    from autotamp.eval.slices import spread
+    from autotamp.eval.store import ResultStore, settled
     from autotamp_envs import dataset
 
     work = []

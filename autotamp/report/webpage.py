@@ -123,7 +123,7 @@ def table(
 
 def legend(n_robots: int) -> str:
     """What the pictures' marks mean, with the colour of each robot."""
-    from agents.eval.pictures import robot_color
+    from autotamp.report.pictures import robot_color
 
     def mark(svg: str, text: str) -> str:
         return (

@@ -82,7 +82,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         build(jobs=args.jobs, cache=args.cache, path=args.path, groups=groups)
         return 0
     if args.sweep:
-        from agents.eval.sweep import sweep
+        from autotamp.eval.sweep import sweep
 
         scenarios = [args.scenario] if args.scenario else list(scenario_names())
         return sweep(scenarios, jobs=args.jobs, out=args.out, limit=args.limit)

@@ -20,11 +20,11 @@ import time
 from pathlib import Path
 from typing import Any
 
-from agents.eval.lock import DirectoryBusyError, RunLock
-from agents.eval.pool import BackendError
-from agents.eval.runner import ERROR_STREAK
+from autotamp.eval.lock import DirectoryBusyError, RunLock
+from autotamp.eval.pool import BackendError
+from autotamp.eval.runner import ERROR_STREAK
 
-JOB_FUNCTION = "agents.eval.pair:run_pair"
+JOB_FUNCTION = "autotamp.eval.pair:run_pair"
 #: The arguments that decide what a row means: a resumed run must repeat them.
 RESULT_ARGUMENTS = ("method", "scenario", "cases", "llm", "seed", "planner_timeout", "case_timeout")
 
@@ -179,8 +179,8 @@ def choices_text() -> str:
 def build_jobs(args: argparse.Namespace) -> tuple[list[dict[str, Any]], str | None]:
     """The (method, case) jobs the arguments ask for, or a UsageError naming the problem."""
     from agents import METHODS
-    from agents.eval.slices import case_ids, select
-    from agents.llm.spec import is_interactive
+    from agents.llm.spec_string import is_interactive
+    from autotamp.eval.slices import case_ids, select
     from autotamp_envs import scenario_names
 
     plugins = [m for arg in args.plugin for m in _split(arg)]
@@ -333,11 +333,11 @@ def run_eval(args: argparse.Namespace) -> int:
 
 
 def _run_locked(args: argparse.Namespace, jobs: list[dict[str, Any]], out: Path) -> int:
-    from agents.eval.errors import error_counts, summary
-    from agents.eval.progress import Progress
-    from agents.eval.runner import RunStopped, execute
-    from agents.eval.store import ResultStore, row_key, settled
     from agents.llm import LLMError
+    from autotamp.eval.errors import error_counts, summary
+    from autotamp.eval.progress_bar import Progress
+    from autotamp.eval.runner import RunStopped, execute
+    from autotamp.eval.store import ResultStore, row_key, settled
 
     try:
         record_command(out, args)
@@ -445,13 +445,13 @@ def _fail(message: object, status: int) -> int:
 
 
 def write_report(out: Path, *, pictures: bool = True) -> str:
-    from agents.eval.report import Report
-    from agents.eval.store import ResultStore
+    from autotamp.eval.store import ResultStore
+    from autotamp.eval.tables import Report
 
     rows = list(ResultStore(out / "results.jsonl").rows())
     report = Report(rows)
     paths = report.write(out)
-    from agents.eval.site import write_site
+    from autotamp.report.site import write_site
 
     paths["html"] = write_site(out, rows, pictures=pictures)
     listing = ", ".join(str(p) for p in paths.values())
@@ -460,7 +460,7 @@ def write_report(out: Path, *, pictures: bool = True) -> str:
 
 def run_report(directories: list[str], *, out: str, pictures: bool = True) -> int:
     """``autotamp report DIR...``: one run's tables and site, or several runs compared."""
-    from agents.eval.compare import compare, write_comparison
+    from autotamp.report.compare import compare, write_comparison
 
     for directory in directories:
         if not (Path(directory) / "results.jsonl").exists():

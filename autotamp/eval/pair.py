@@ -13,8 +13,8 @@ from functools import partial
 from pathlib import Path
 from typing import Any
 
-from agents.eval.store import plain
 from agents.llm.cache import slug
+from autotamp.eval.store import plain
 
 ROW_FIELDS = (
     "case_id",
@@ -44,8 +44,8 @@ def run_pair(job: dict[str, Any]) -> dict[str, Any]:
     """Runs ``job["method"]`` on case ``job["case"]`` of ``job["scenario"]``; returns the row."""
     from agents import make_agent
     from agents.episode import make_env, run_episode
-    from agents.eval.command import load_plugins
     from agents.llm import make_client
+    from autotamp.eval.command import load_plugins
 
     load_plugins(list(job.get("plugins") or []))
     llm = None
