@@ -1,7 +1,11 @@
 """The ``autotamp`` command line.
 
-Each subcommand imports what it needs only when it runs, so ``autotamp --help``
-stays instant and a missing optional extra only affects the command using it.
+Each subcommand imports what it needs only when it runs (the imports inside
+the functions below are deliberate): the methods, the scenarios and CasADi
+take about 1 s to import, which ``autotamp --help`` (about 0.5 s without
+them, measured with ``time python -m autotamp --help``) and ``autotamp stl
+check`` do not need; and a missing optional extra only affects the command
+using it.
 """
 
 from __future__ import annotations
@@ -11,7 +15,11 @@ import importlib
 import os
 import sys
 from collections.abc import Callable, Sequence
+from importlib.metadata import PackageNotFoundError, version
 from typing import Any
+
+from autotamp.eval.arguments import add_eval_arguments, attach_dash_values
+from autotamp.plugins import add_plugin_option, plugin_names, preload_plugins
 
 BENCHMARKS = {
     "planner": (
@@ -90,8 +98,6 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--form", choices=("auto", "infix", "preorder"), default="auto")
     check.set_defaults(run=_stl_check)
 
-    from autotamp.eval.command import add_eval_arguments, choices_text
-
     evaluate = commands.add_parser(
         "eval",
         help="run methods on dataset cases and print the paper's tables",
@@ -99,7 +105,7 @@ def build_parser() -> argparse.ArgumentParser:
         "command to continue. Without --llm only the oracle (no LLM) can run. Writes "
         "OUT/results.jsonl, OUT/episodes/, the tables and the report site OUT/index.html.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog_source=choices_text,
+        epilog_source=_choices_text,
     )
     add_eval_arguments(evaluate)
     evaluate.set_defaults(run=_eval)
@@ -120,6 +126,7 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_argument(
         "--no-pictures", action="store_true", help="skip drawing the episodes' pictures"
     )
+    add_plugin_option(report)
     report.set_defaults(run=_report)
 
     dataset = commands.add_parser("dataset", help="the benchmark's test cases")
@@ -133,6 +140,12 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _choices_text() -> str:
+    from autotamp.eval.command import choices_text
+
+    return choices_text()
+
+
 def _eval(args: argparse.Namespace) -> int:
     from autotamp.eval.command import run_eval
 
@@ -142,12 +155,15 @@ def _eval(args: argparse.Namespace) -> int:
 def _report(args: argparse.Namespace) -> int:
     from autotamp.eval.command import run_report
 
-    return run_report(args.directories, out=args.out, pictures=not args.no_pictures)
+    return run_report(
+        args.directories,
+        out=args.out,
+        pictures=not args.no_pictures,
+        plugins=plugin_names(args.plugin),
+    )
 
 
 def _version() -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
     try:
         return f"autotamp {version('autotamp')}"
     except PackageNotFoundError:  # run from a checkout that is not installed
@@ -192,8 +208,9 @@ def _main(argv: Sequence[str] | None) -> int:
         from autotamp.dataset_command import main as dataset_main
 
         return int(dataset_main(argv[1:]) or 0)
-    from autotamp.eval.command import attach_dash_values
-
+    # A plugin's scenarios belong in ``eval --help``'s list: import it before the help is built.
+    if preload_plugins(argv, "autotamp") is None:
+        return 2
     parser = build_parser()
     args = parser.parse_args(attach_dash_values(argv))
     if not hasattr(args, "run"):

@@ -6,10 +6,14 @@ import argparse
 import sys
 from collections.abc import Sequence
 
+from autotamp.plugins import add_plugin_option, preload_plugins
+from autotamp_envs import dataset, scenario_class, scenario_names
+from autotamp_envs.dataset.build import build
+
+PROG = "autotamp dataset"
+
 
 def _table() -> str:
-    from autotamp_envs import dataset, scenario_names
-
     rows = [("scenario", "cases", "time limits (s)")]
     for name in scenario_names():
         cases = dataset.load(name)
@@ -25,10 +29,9 @@ def _table() -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from autotamp_envs import scenario_names
-
+    """The options (``--scenario`` lists the registered names: load plugins first)."""
     parser = argparse.ArgumentParser(
-        prog="autotamp dataset",
+        prog=PROG,
         description="The benchmark's test cases (docs/dataset.md). Without options: the "
         "number of cases per scenario.",
     )
@@ -38,13 +41,16 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--scenario",
         choices=scenario_names(),
-        help="with --ids or --sweep: this scenario only; with --build: its group only",
+        help="with --ids or --sweep: this scenario only; with --build: its group only "
+        "(a scenario of your own: add --plugin MODULE)",
     )
+    add_plugin_option(parser)
     parser.add_argument("--ids", action="store_true", help="list case ids (index and id)")
     parser.add_argument(
         "--build",
         action="store_true",
-        help="regenerate data/dataset.json (draws and time limits; slow: plans every case)",
+        help="regenerate data/dataset.json (draws and time limits; slow: plans every case); "
+        "a plugin's scenario: its own file (--path, default its dataset_file)",
     )
     parser.add_argument("--path", help="--build: write here instead of the package's file")
     parser.add_argument(
@@ -65,41 +71,58 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    from autotamp_envs import dataset, scenario_class, scenario_names
+def _build(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
+    """``--build``: the package's file, or one plugin group's own file."""
+    plugins = [
+        scenario_class(n).group()
+        for n in ([args.scenario] if args.scenario else scenario_names())
+        if not scenario_class(n).built_in()
+    ]
+    if plugins and not args.scenario:
+        parser.error("--build of a plugin's cases needs --scenario NAME (and --path FILE)")
+    path = args.path
+    if plugins and path is None:
+        cls = scenario_class(args.scenario)
+        if cls.cases_path() is None:
+            parser.error(f"--build --scenario {args.scenario}: say where with --path FILE")
+        path = str(cls.cases_path())
+    groups = [scenario_class(args.scenario).group()] if args.scenario else None
+    build(jobs=args.jobs, cache=args.cache, path=path, groups=groups)
+    return 0
 
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Runs ``autotamp dataset`` with ``argv``; returns the exit status."""
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ["--"]:  # `autotamp dataset -- --case ID`
         argv = argv[1:]
+    if preload_plugins(argv, PROG) is None:
+        return 2
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.jobs < 1:
         parser.error("--jobs must be at least 1")
     if args.build:
-        from autotamp_envs.dataset.build import build
+        return _build(parser, args)
+    try:
+        if args.sweep:
+            # Imported here: the sweep loads the planner and CasADi, which listing cases does not.
+            from autotamp.eval.sweep import sweep
 
-        groups = [scenario_class(args.scenario).group()] if args.scenario else None
-        build(jobs=args.jobs, cache=args.cache, path=args.path, groups=groups)
-        return 0
-    if args.sweep:
-        from autotamp.eval.sweep import sweep
-
-        scenarios = [args.scenario] if args.scenario else list(scenario_names())
-        return sweep(scenarios, jobs=args.jobs, out=args.out, limit=args.limit)
-    if args.case:
-        try:
-            case = dataset.get(args.case)
-        except ValueError as exc:
-            print(f"autotamp dataset: {exc}", file=sys.stderr)
-            return 2
-        print(dataset.describe_case(case))
-        return 0
-    if args.ids:
-        for name in [args.scenario] if args.scenario else scenario_names():
-            for c in dataset.load(name):
-                print(f"{c.index}\t{c.id}")
-        return 0
-    print(_table())
+            scenarios = [args.scenario] if args.scenario else list(scenario_names())
+            return sweep(scenarios, jobs=args.jobs, out=args.out, limit=args.limit)
+        if args.case:
+            print(dataset.describe_case(dataset.get(args.case)))
+            return 0
+        if args.ids:
+            for name in [args.scenario] if args.scenario else scenario_names():
+                for c in dataset.load(name):
+                    print(f"{c.index}\t{c.id}")
+            return 0
+        print(_table())
+    except ValueError as error:  # an unknown case id, or cases that need building first
+        print(f"{PROG}: {error}", file=sys.stderr)
+        return 2
     return 0
 
 

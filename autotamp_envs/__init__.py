@@ -23,6 +23,7 @@ from autotamp_envs.env import AutoTAMPEnv, AutoTAMPParallelEnv, CheckedEnv
 from autotamp_envs.registry import (
     env_id,
     get_scenario,
+    load_plugins,
     register_scenario,
     scenario_class,
     scenario_names,
@@ -67,6 +68,7 @@ __all__ = [
     "aec_env",
     "env_id",
     "get_scenario",
+    "load_plugins",
     "parallel_env",
     "register_scenario",
     "scenario_class",

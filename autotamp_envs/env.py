@@ -28,8 +28,9 @@ from autotamp_envs.checker import Outcome
 from autotamp_envs.control import CONTROLS, VelocityControl, WaypointControl
 from autotamp_envs.observation import OBSERVATIONS, ArrayObservation, DictObservation
 from autotamp_envs.plans import MAX_WAYPOINTS
+from autotamp_envs.registry import get_scenario
 from autotamp_envs.reward import REWARDS, goal_margin, plan_reward, potential, velocity_reward
-from autotamp_envs.scenario import Instance, Scenario, Task
+from autotamp_envs.scenario import Instance, Scenario, Task, max_velocity_steps
 from autotamp_envs.sim import World
 from autotamp_envs.task_progress import feature_count
 from autotamp_envs.text import attempt_head, describe, episode_head, feedback_lines
@@ -41,20 +42,7 @@ RENDER_MODES = ("rgb_array", "human")
 def _scenario(scenario: str | Scenario) -> Scenario:
     if isinstance(scenario, Scenario):
         return scenario
-    from autotamp_envs import get_scenario
-
     return get_scenario(scenario)
-
-
-def max_velocity_steps(scenario: Scenario, step_dt: float) -> int:
-    """Steps of the longest velocity episode: the longest time allowed over ``step_dt``."""
-    limits = [i.time_limit for i in scenario.instances]
-    longest = (
-        max(limits)
-        if scenario.hard_time_limit and all(t is not None for t in limits)
-        else scenario.horizon
-    )
-    return math.ceil(longest / step_dt - 1e-9)
 
 
 def _case_key(options: Any) -> int | str | None:

@@ -12,16 +12,30 @@ runs. The built-in scenarios register themselves when
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, TypeVar
+import importlib
+import os
+import sys
+from collections.abc import Callable, Iterable
+from pathlib import Path
+from typing import Any, TypeVar
 
-if TYPE_CHECKING:
-    from autotamp_envs.scenario import Scenario
+import gymnasium
+
+from autotamp_envs.scenario import Scenario, max_velocity_steps
+
+try:
+    import pettingzoo
+    from pettingzoo.env_registry.registration import aec_registry, parallel_registry
+except ImportError:  # pragma: no cover - older pettingzoo without a registry
+    pettingzoo = None
 
 NAMESPACE = "autotamp"
 VERSION = 0
 
 _CLASSES: dict[str, type[Scenario]] = {}
 _OBJECTS: dict[str, Scenario] = {}
+#: Called with a scenario's name when it is unregistered (the dataset drops its cases).
+_ON_UNREGISTER: list[Callable[[str], None]] = []
 
 S = TypeVar("S", bound="type[Scenario]")
 
@@ -37,8 +51,6 @@ def register_scenario(cls: S) -> S:
     Registering the same class again is a no-op; another class under a taken
     name is a ``ValueError``, so two plugins cannot silently shadow each other.
     """
-    from autotamp_envs.scenario import Scenario
-
     if not (isinstance(cls, type) and issubclass(cls, Scenario)):
         raise TypeError(f"register_scenario takes a Scenario subclass, got {cls!r}")
     name = getattr(cls, "name", None)
@@ -58,21 +70,56 @@ def register_scenario(cls: S) -> S:
 
 def unregister_scenario(name: str) -> None:
     """Remove a registered scenario and its ids again (a test's or a notebook's clean-up)."""
-    import gymnasium
-
     scenario_class(name)  # the same error as everywhere for an unknown name
     del _CLASSES[name]
     _OBJECTS.pop(name, None)
     gymnasium.registry.pop(env_id(name), None)
-    try:
-        from pettingzoo.env_registry.registration import aec_registry, parallel_registry
-    except ImportError:  # pragma: no cover - older pettingzoo without a registry
-        return
-    for registry in (parallel_registry, aec_registry):
-        registry.pop(env_id(name), None)
-    from autotamp_envs import dataset
+    if pettingzoo is not None:
+        for registry in (parallel_registry, aec_registry):
+            registry.pop(env_id(name), None)
+    for listener in _ON_UNREGISTER:
+        listener(name)
 
-    dataset.forget(name)
+
+def on_unregister(listener: Callable[[str], None]) -> None:
+    """Call ``listener(name)`` whenever a scenario is unregistered.
+
+    Modules that keep something per scenario (the dataset's cases) subscribe,
+    so the registry needs to know none of them.
+    """
+    if listener not in _ON_UNREGISTER:
+        _ON_UNREGISTER.append(listener)
+
+
+def load_plugins(modules: Iterable[str]) -> list[str]:
+    """Import each plugin module (it registers its scenarios at import); returns their names.
+
+    A plugin is a module name importable from the current folder or ``sys.path``
+    (``my_rooms``, ``mypackage.scenarios``) or the path of a ``.py`` file, whose
+    folder is then put on ``sys.path``. The evaluation calls this in the command
+    and again in every worker, so a plugin's scenarios exist wherever a case runs.
+    An ``ImportError`` names the plugin that could not be imported.
+    """
+    names = []
+    for module in modules:
+        name = module
+        if module.endswith(".py") or "/" in module or "\\" in module:
+            path = Path(module).expanduser().resolve()
+            if not path.is_file():
+                raise ImportError(f"no plugin file {module!r}")
+            folder = str(path.parent)
+            if folder not in sys.path:
+                sys.path.insert(0, folder)
+            name = path.stem
+        elif os.getcwd() not in sys.path:
+            # The console script does not search the working folder; `python -m` does.
+            sys.path.append(os.getcwd())
+        try:
+            importlib.import_module(name)
+        except ImportError as error:
+            raise ImportError(f"cannot import plugin {module!r}: {error}") from error
+        names.append(name)
+    return names
 
 
 def scenario_names() -> tuple[str, ...]:
@@ -103,11 +150,7 @@ def get_scenario(name: str) -> Scenario:
 
 
 def _register_ids(name: str, n_agents: int) -> None:
-    import gymnasium
-
     if env_id(name) not in gymnasium.registry:
-        from autotamp_envs.env import max_velocity_steps
-
         gymnasium.register(
             id=env_id(name),
             entry_point="autotamp_envs:_make_gym",
@@ -116,10 +159,7 @@ def _register_ids(name: str, n_agents: int) -> None:
             max_episode_steps=max_velocity_steps(get_scenario(name), 0.1),
             disable_env_checker=True,  # the entry point applies CheckedEnv instead
         )
-    try:
-        import pettingzoo
-        from pettingzoo.env_registry.registration import aec_registry, parallel_registry
-    except ImportError:  # pragma: no cover - older pettingzoo without a registry
+    if pettingzoo is None:  # pragma: no cover
         return
     entries: dict[str, Any] = {
         "parallel": (parallel_registry, "autotamp_envs:parallel_env"),

@@ -15,6 +15,7 @@ import json
 import math
 import os
 import re
+import sys
 import zlib
 from dataclasses import dataclass, field
 from functools import cache, cached_property
@@ -116,6 +117,17 @@ def _round2(p: Point) -> Point:
     return (round(float(p[0]), 2) + 0.0, round(float(p[1]), 2) + 0.0)
 
 
+def max_velocity_steps(scenario: Scenario, step_dt: float) -> int:
+    """Steps of the longest velocity episode: the longest time allowed over ``step_dt``."""
+    limits = [i.time_limit for i in scenario.instances]
+    longest = (
+        max(limits)
+        if scenario.hard_time_limit and all(t is not None for t in limits)
+        else scenario.horizon
+    )
+    return math.ceil(longest / step_dt - 1e-9)
+
+
 class Scenario:
     """Base class: subclasses set the class attributes and fill the hooks.
 
@@ -141,14 +153,16 @@ class Scenario:
     constraint: ClassVar[str] = ""
     #: Dataset group: scenarios of one group share their cases (HouseWorld1 and 2).
     dataset_group: ClassVar[str | None] = None
-    #: Instruction files: a folder of ``data/instructions``, or a path of your own.
+    #: Instruction files: a folder of ``data/instructions`` (built-in scenarios), or a
+    #: path of your own (relative: to the folder of the module defining the class).
     instruction_dir: ClassVar[str | os.PathLike[str] | None] = None
     #: Start (and goal) draws per paraphrase in the dataset.
     draws: ClassVar[int] = 5
     #: Part of every case's random seed, so that groups never share draws
     #: (default: derived from the group's name).
     seed_code: ClassVar[int | None] = None
-    #: Where the built cases are stored (default: the package's ``dataset.json``).
+    #: Where the built cases are stored (default: the package's ``dataset.json``); a
+    #: relative path is read from the folder of the module defining the class.
     dataset_file: ClassVar[str | os.PathLike[str] | None] = None
 
     def __init__(self) -> None:
@@ -169,6 +183,27 @@ class Scenario:
     def group(cls) -> str:
         """The dataset group the scenario's cases are stored under."""
         return cls.dataset_group or cls.name
+
+    @classmethod
+    def built_in(cls) -> bool:
+        """Whether the class is one of the package's own (its files are package data)."""
+        return cls.__module__.split(".")[0] == "autotamp_envs"
+
+    @classmethod
+    def own_path(cls, path: str | os.PathLike[str]) -> Path:
+        """A file of the scenario's: absolute as given, relative against the folder of the
+        module that defines the class (never the working folder, which changes)."""
+        path = Path(path).expanduser()
+        if path.is_absolute():
+            return path
+        module = sys.modules.get(cls.__module__)
+        where = getattr(module, "__file__", None)
+        return (Path(where).resolve().parent if where else Path.cwd()) / path
+
+    @classmethod
+    def cases_path(cls) -> Path | None:
+        """Where the group's built cases are read from: :attr:`dataset_file`, resolved."""
+        return None if cls.dataset_file is None else cls.own_path(cls.dataset_file)
 
     @classmethod
     def case_seed_code(cls) -> int:
@@ -274,9 +309,9 @@ class Scenario:
         folder = self.instruction_dir
         if folder is None:
             raise ValueError(f"{self.name} has no instruction files (set instruction_dir)")
-        if isinstance(folder, str) and not os.path.isabs(folder):
+        if self.built_in() and isinstance(folder, str) and not os.path.isabs(folder):
             return resources.files("autotamp_envs").joinpath("data", "instructions", folder)
-        return Path(folder)
+        return self.own_path(folder)
 
     def paragraphs(self, filename: str) -> list[str]:
         """Blank-line separated paragraphs of one instruction file, each joined into one line."""

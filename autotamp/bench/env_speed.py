@@ -28,9 +28,11 @@ import statistics
 import time
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
 import autotamp_envs
+from autotamp.bench import bench_parser
 
 
 def time_waypoint_step(scenario: str, repeats: int, seed: int) -> dict[str, float]:
@@ -102,8 +104,6 @@ def time_substeps(env: Any, repeats: int) -> float:
 
 def time_vector(scenario: str, steps: int, seed: int, workers: int = 2) -> dict[str, float]:
     """``AsyncVectorEnv`` of ``workers`` copies of the gym id: environment steps per second."""
-    import gymnasium as gym
-
     env_id = autotamp_envs.env_id(scenario)
     make = [lambda: gym.make(env_id, control="velocity", observation="array")] * workers
     venv = gym.vector.AsyncVectorEnv(make)
@@ -137,8 +137,6 @@ def time_mpe2(steps: int, seed: int) -> dict[str, float] | None:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print the figures (``--json`` for one JSON object)."""
-    from autotamp.bench import bench_parser
-
     parser = bench_parser("autotamp bench env", __doc__)
     parser.add_argument(
         "--scenario",

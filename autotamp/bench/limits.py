@@ -21,13 +21,14 @@ import sys
 import time
 from typing import Any
 
+from planners import PlanningProblem, STLPlanner
+from planners.stl import And, Enter, Finally, Globally, Not
+
 PROBLEMS = (("robots", 50), ("visit", 150), ("avoid", 200), ("avoid", 1000))
 
 
 def _conjunction(parts: list) -> Any:
     """A balanced conjunction: its depth grows with log N, not N."""
-    from planners.stl import And
-
     if len(parts) == 1:
         return parts[0]
     mid = len(parts) // 2
@@ -36,9 +37,6 @@ def _conjunction(parts: list) -> Any:
 
 def large_problem(kind: str, n: int) -> Any:
     """One of the benchmark's planning problems (see the module docstring)."""
-    from planners import PlanningProblem
-    from planners.stl import Enter, Finally, Globally, Not
-
     if kind not in ("robots", "visit", "avoid") or n < 1:
         raise ValueError(f"unknown problem {kind!r} {n}; expected robots, visit or avoid, N >= 1")
     side = math.ceil(math.sqrt(n))
@@ -64,8 +62,6 @@ def large_problem(kind: str, n: int) -> Any:
 
 def measure(kind: str, n: int, timeout: float) -> dict[str, Any]:
     """Solves one problem in this process; its figures (peak memory: this process's)."""
-    from planners import STLPlanner
-
     problem = large_problem(kind, n)
     start = time.perf_counter()
     result = STLPlanner(timeout=timeout).solve(problem)

@@ -34,12 +34,24 @@ from typing import Any
 
 import numpy as np
 
+import autotamp_envs
+from autotamp.bench import bench_parser
+from autotamp.bench.random_problems import generate
+from autotamp.bench.rewrites import rewrites
 from autotamp.eval.slices import spread
+from autotamp_envs import dataset, scenario_names
+from autotamp_envs.checker import check
+from autotamp_envs.scenarios.houseworld import TASK_FORMULAS
+from autotamp_envs.sim import World, execute_plans
+from planners.planning import STLPlanner
 
 
 @dataclass
-class Case:
-    """One reference problem: a scenario task and the formula to plan for."""
+class BenchProblem:
+    """One problem the benchmark plans: a scenario's task and the formula to plan for.
+
+    (Not a dataset case, :class:`autotamp_envs.dataset.Case`: several cases that differ
+    only in their paraphrase are one problem here.)"""
 
     scenario: str
     instance: int
@@ -49,13 +61,10 @@ class Case:
     formula: str
 
 
-def reference_cases(name: str, cases: int, seed: int, source: str = "auto") -> list[Case]:
+def reference_cases(name: str, cases: int, seed: int, source: str = "auto") -> list[BenchProblem]:
     """The problems of one scenario: dataset cases (``source`` "dataset", or "auto" when the
     dataset is there), else the scenario's default task and the HouseWorld task types on
     ``cases`` start draws per instance."""
-    import autotamp_envs
-    from autotamp_envs.scenarios.houseworld import TASK_FORMULAS
-
     if source in ("auto", "dataset"):
         found = _dataset_cases(name, cases)
         if found is not None:
@@ -63,28 +72,26 @@ def reference_cases(name: str, cases: int, seed: int, source: str = "auto") -> l
         if source == "dataset":
             raise RuntimeError("no dataset of cases (autotamp_envs.dataset) is available")
     sc = autotamp_envs.get_scenario(name)
-    out: list[Case] = []
+    out: list[BenchProblem] = []
     for i in range(len(sc.instances)):
         for k in range(cases):
             rng = np.random.default_rng([seed, i, k])
             task = sc.default_task(i, rng)
-            out.append(Case(name, i, k, "default", task, task.formula))
+            out.append(BenchProblem(name, i, k, "default", task, task.formula))
             if name == "HouseWorld1":
                 for number, formula in TASK_FORMULAS.items():
                     label = f"task{number:02d}"
                     if formula != task.formula:
-                        out.append(Case(name, i, k, label, task, formula))
+                        out.append(BenchProblem(name, i, k, label, task, formula))
     return out
 
 
-def _dataset_cases(name: str, cases: int) -> list[Case] | None:
+def _dataset_cases(name: str, cases: int) -> list[BenchProblem] | None:
     """Distinct planning problems of the dataset (paraphrases of one task share one),
     ``cases`` of them spread evenly over the list (0: all); None without a dataset."""
     try:
-        from autotamp_envs import dataset  # type: ignore[attr-defined]
-
         loaded = dataset.load(name)
-    except (ImportError, AttributeError, OSError, KeyError, ValueError):
+    except (OSError, KeyError, ValueError):
         return None
     unique: dict[tuple, Any] = {}
     for c in loaded:
@@ -93,18 +100,15 @@ def _dataset_cases(name: str, cases: int) -> list[Case] | None:
     picked = list(unique.values())
     picked = [picked[k] for k in spread(len(picked), cases or None)]
     return [
-        Case(name, c.instance, c.draw, f"t{c.task_number:02d}", c.task, c.task.formula)
+        BenchProblem(name, c.instance, c.draw, f"t{c.task_number:02d}", c.task, c.task.formula)
         for c in picked
     ]
 
 
 def run_case(
-    case: Case, *, timeout: float, seed: int, simulate: bool, polish: bool = False
+    case: BenchProblem, *, timeout: float, seed: int, simulate: bool, polish: bool = False
 ) -> dict[str, Any]:
     """Plan one case, execute the plan in the simulation, judge it; one JSON-able row."""
-    import autotamp_envs
-    from planners.planning import STLPlanner
-
     sc = autotamp_envs.get_scenario(case.scenario)
     problem = sc.planning_problem(case.formula, case.task)
     result = STLPlanner(seed=seed, timeout=timeout, polish=polish).solve(problem)
@@ -132,11 +136,10 @@ def run_case(
     return row
 
 
-def simulate_plan(sc: Any, case: Case, problem: Any, plans: list[np.ndarray]) -> dict[str, Any]:
+def simulate_plan(
+    sc: Any, case: BenchProblem, problem: Any, plans: list[np.ndarray]
+) -> dict[str, Any]:
     """Execute plans the way an environment step does and judge them with its checker."""
-    from autotamp_envs.checker import check
-    from autotamp_envs.sim import World, execute_plans
-
     inst = sc.instances[case.instance]
     world = World(
         sc.workspace,
@@ -199,9 +202,6 @@ def format_table(summary: list[dict[str, Any]]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark, print the table, write the rows (``--json``)."""
-    from autotamp.bench import bench_parser
-    from autotamp_envs import scenario_names
-
     parser = bench_parser("autotamp bench planner", __doc__)
     parser.add_argument(
         "--scenario",
@@ -300,8 +300,6 @@ def contract(timeout: float) -> float:
 
 def solve_row(problem: Any, timeout: float, seed: int, **labels: Any) -> dict[str, Any]:
     """Solve one problem; a JSON-able row with ``labels``, the outcome and the timing."""
-    from planners.planning import STLPlanner
-
     t0 = time.perf_counter()
     result = STLPlanner(seed=seed, timeout=timeout).solve(problem)
     wall = time.perf_counter() - t0
@@ -366,8 +364,6 @@ def _progress(row: dict[str, Any], quiet: bool, *labels: str) -> None:
 
 def run_random(args: argparse.Namespace, names: list[str]) -> tuple[list[dict], dict]:
     """``--cases`` (default 500 when 5 is left) random satisfiable problems, solved."""
-    from autotamp.bench.random_problems import generate
-
     count = 500 if args.cases in (0, 5) else args.cases
     rows = []
     for k, g in enumerate(generate(count, args.seed)):
@@ -392,9 +388,6 @@ def run_random(args: argparse.Namespace, names: list[str]) -> tuple[list[dict], 
 
 def run_rewrites(args: argparse.Namespace, names: list[str]) -> tuple[list[dict], dict]:
     """Each reference problem (``--cases`` per scenario) with its formula and every rewrite."""
-    import autotamp_envs
-    from autotamp.bench.rewrites import rewrites
-
     rows = []
     for name in names:
         sc = autotamp_envs.get_scenario(name)

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import autotamp_envs
 from planners.planning import PlanningProblem, verify
 from planners.planning.reading import conjuncts, rebuild, transform
 from planners.planning.roadmap import Roadmap
@@ -121,8 +122,6 @@ def operator_classes(formula: Formula) -> set[str]:
 
 
 def _scenario_world(rng: np.random.Generator) -> _World:
-    import autotamp_envs
-
     name = SCENARIO_WORLDS[int(rng.integers(len(SCENARIO_WORLDS)))]
     sc = autotamp_envs.get_scenario(name)
     i = int(rng.integers(len(sc.instances)))

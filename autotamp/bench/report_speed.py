@@ -20,6 +20,13 @@ import tempfile
 import time
 from pathlib import Path
 
+from autotamp.bench import bench_parser
+from autotamp.eval import run_folder
+from autotamp.eval.run_folder import episode_file, pair_folder, results_path
+from autotamp.eval.store import ResultStore, settled
+from autotamp.report.site import write_site
+from autotamp_envs import dataset
+
 
 def _size(path: Path) -> int:
     return sum(p.stat().st_size for p in path.rglob("*") if p.is_file()) if path.exists() else 0
@@ -27,17 +34,13 @@ def _size(path: Path) -> int:
 
 def grow(directory: Path, n: int, into: Path) -> int:
     """Writes into ``into`` a run of up to ``n`` pairs made of ``directory``'s episodes."""
-    from autotamp.eval.pair import pair_folder
-    from autotamp.eval.store import ResultStore, settled
-    from autotamp_envs import dataset
-
-    rows = [r for r in settled(ResultStore(directory / "results.jsonl").rows())]
+    rows = [r for r in settled(ResultStore(results_path(directory)).rows())]
     rows = [r for r in rows if r.get("episode") and (directory / r["episode"]).exists()]
     if not rows:
         raise ValueError(f"no episodes in {directory} to grow a run from")
     cases = {s: dataset.load(s) for s in {r["scenario"] for r in rows}}
     used: dict[tuple, int] = {}
-    store = ResultStore(into / "results.jsonl")
+    store = ResultStore(results_path(into))
     made = 0
     for k in range(20 * n):
         if made == n:
@@ -49,7 +52,7 @@ def grow(directory: Path, n: int, into: Path) -> int:
             continue
         used[column] = index + 1
         folder = pair_folder(row["method"], row.get("model"))
-        episode = Path("episodes") / row["scenario"] / folder / f"{index:04d}.json"
+        episode = episode_file(row["scenario"], folder, index)
         (into / episode).parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(directory / row["episode"], into / episode)
         case_id = cases[row["scenario"]][index].id
@@ -59,14 +62,11 @@ def grow(directory: Path, n: int, into: Path) -> int:
 
 
 def measure(directory: Path) -> dict[str, float]:
-    from autotamp.eval.store import ResultStore
-    from autotamp.report.site import write_site
-
-    rows = list(ResultStore(directory / "results.jsonl").rows())
-    pictures = directory / "pictures"
+    rows = list(ResultStore(results_path(directory)).rows())
+    pictures = directory / run_folder.PICTURES
     figures: dict[str, float] = {"pairs": len(rows)}
     with tempfile.TemporaryDirectory(dir=directory) as scratch:
-        kept = Path(scratch) / "pictures"
+        kept = Path(scratch) / run_folder.PICTURES
         if pictures.exists():
             shutil.move(str(pictures), kept)
         try:
@@ -76,9 +76,9 @@ def measure(directory: Path) -> dict[str, float]:
                 figures[f"{name}_s"] = time.perf_counter() - start
             figures["pictures_mb"] = _size(pictures) / 1e6
             figures["pages_mb"] = (
-                _size(directory / "cases") + _size(directory / "index.html")
+                _size(directory / run_folder.CASES) + _size(directory / run_folder.INDEX)
             ) / 1e6
-            figures["index_mb"] = (directory / "index.html").stat().st_size / 1e6
+            figures["index_mb"] = (directory / run_folder.INDEX).stat().st_size / 1e6
         finally:
             if kept.exists():
                 shutil.rmtree(pictures, ignore_errors=True)
@@ -87,8 +87,6 @@ def measure(directory: Path) -> dict[str, float]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from autotamp.bench import bench_parser
-
     parser = bench_parser("autotamp bench report", __doc__)
     parser.add_argument("directory", type=Path, help="the --out directory of an eval run")
     parser.add_argument(
@@ -96,8 +94,8 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args(argv)
-    if not (args.directory / "results.jsonl").exists():
-        parser.error(f"no results.jsonl in {args.directory}")
+    if not run_folder.has_results(args.directory):
+        parser.error(f"no {run_folder.RESULTS} in {args.directory}")
     if args.pairs is not None and args.pairs < 1:
         parser.error(f"--pairs must be at least 1, not {args.pairs}")
     if args.pairs is None:

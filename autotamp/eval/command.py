@@ -7,7 +7,10 @@ arguments (unless ``--force``). The run writes ``OUT/results.jsonl`` (one line
 per finished pair), ``OUT/episodes/`` (each pair's trajectories and full
 trace), ``OUT/command.json`` (every run's arguments) and, at the end, the
 tables. A run with pairs that could not run (infrastructure errors), or that
-had to stop, ends with one line saying so and exit status 1.
+had to stop, ends with one line saying so and exit status 1. ``command.json``
+also records the digests of the code and of each scenario
+(:mod:`autotamp.eval.identity`): resuming after either changed is refused the
+same way. The options themselves are in :mod:`autotamp.eval.arguments`.
 """
 
 from __future__ import annotations
@@ -20,145 +23,30 @@ import time
 from pathlib import Path
 from typing import Any
 
+from agents import METHODS
+from agents.llm import LLMError, make_client
+from agents.llm.spec_string import is_interactive
+from autotamp.eval import run_folder
+from autotamp.eval.arguments import RESULT_ARGUMENTS, UsageError, split_list
+from autotamp.eval.errors import error_counts, summary
+from autotamp.eval.identity import identity_changes, run_identity
 from autotamp.eval.lock import DirectoryBusyError, RunLock
 from autotamp.eval.pool import BackendError
-from autotamp.eval.runner import ERROR_STREAK
+from autotamp.eval.progress_bar import Progress
+from autotamp.eval.runner import RunStopped, execute
+from autotamp.eval.slices import case_ids, select
+from autotamp.eval.store import ResultStore, row_key, settled
+from autotamp.eval.tables import Report
+from autotamp.plugins import plugin_names
+from autotamp.report.compare import compare, write_comparison
+from autotamp.report.site import write_site
+from autotamp_envs import dataset, load_plugins, scenario_class, scenario_names
 
 JOB_FUNCTION = "autotamp.eval.pair:run_pair"
-#: The arguments that decide what a row means: a resumed run must repeat them.
-RESULT_ARGUMENTS = ("method", "scenario", "cases", "llm", "seed", "planner_timeout", "case_timeout")
-
-
-class UsageError(Exception):
-    """A bad argument: reported in one line, exit status 2."""
-
-
-def add_eval_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--method",
-        default="oracle",
-        help="method(s), comma-separated; listed below (default: %(default)s)",
-    )
-    parser.add_argument(
-        "--scenario",
-        default="all",
-        help="scenario(s), comma-separated, or 'all'; listed below (default: %(default)s)",
-    )
-    parser.add_argument(
-        "--cases",
-        metavar="SELECTION",
-        help="cases of each scenario: a slice (0:20, ::10, -5:), indices (3,8,13) or case "
-        "ids (Wall/i1/t01/p01/s1), mixed freely in a list (default: every case)",
-    )
-    parser.add_argument(
-        "--llm",
-        metavar="SPEC",
-        help="anthropic:MODEL, openai:URL#MODEL, replay:DIR[#MODEL], scripted:FILE, "
-        "human (answers typed at the terminal; --workers 1), files:DIR (answers as files)",
-    )
-    parser.add_argument("--cache", help="record every LLM answer in this directory (replayable)")
-    parser.add_argument(
-        "--llm-retries",
-        type=int,
-        help="retries of a failed LLM request, with exponential backoff (default: 6)",
-    )
-    parser.add_argument(
-        "--workers",
-        type=int,
-        default=os.cpu_count() or 1,
-        help="pairs run in parallel (default: the machine's cores, %(default)s here)",
-    )
-    parser.add_argument(
-        "--backend",
-        choices=("local", "ray"),
-        default="local",
-        help="local processes or Ray tasks (default: %(default)s)",
-    )
-    parser.add_argument("--ray-address", help="a running Ray cluster (default: start a local one)")
-    parser.add_argument(
-        "--out", default="runs/eval", help="results directory, resumable (default: %(default)s)"
-    )
-    parser.add_argument(
-        "--case-timeout",
-        type=float,
-        default=5400.0,
-        metavar="SEC",
-        help="seconds per pair before it is stopped and failed (default: %(default)g, the "
-        "paper's 90 minutes)",
-    )
-    parser.add_argument(
-        "--planner-timeout",
-        type=float,
-        default=30.0,
-        metavar="SEC",
-        help="seconds per planner call (default: %(default)g)",
-    )
-    parser.add_argument(
-        "--seed",
-        type=int,
-        default=0,
-        help="seed of the methods and of the episodes' resets (default: %(default)s)",
-    )
-    parser.add_argument(
-        "--progress-every",
-        type=float,
-        default=30.0,
-        metavar="SEC",
-        help="when the output is not a terminal (a log), a progress line every SEC seconds "
-        "(default: %(default)g)",
-    )
-    parser.add_argument(
-        "--no-pictures", action="store_true", help="skip drawing the episodes for the report site"
-    )
-    parser.add_argument(
-        "--force",
-        action="store_true",
-        help="resume into --out even though its earlier run used other arguments",
-    )
-    parser.add_argument(
-        "--max-error-streak",
-        type=int,
-        default=ERROR_STREAK,
-        help="stop after this many pairs in a row could not run (0: never stop)",
-    )
-    parser.add_argument(
-        "--plugin",
-        action="append",
-        default=[],
-        metavar="MODULE",
-        help="import this module first (and in every worker): it may register scenarios "
-        "of its own with autotamp_envs.register_scenario (repeatable)",
-    )
-
-
-def _split(text: str) -> list[str]:
-    return [part.strip() for part in text.split(",") if part.strip()]
-
-
-#: Options whose value may start with a dash (``--cases -5:``).
-DASH_VALUES = ("--cases",)
-
-
-def attach_dash_values(argv: list[str]) -> list[str]:
-    """``--cases -5:`` as ``--cases=-5:``: argparse would take ``-5:`` for an option."""
-    out: list[str] = []
-    k = 0
-    while k < len(argv):
-        value = argv[k + 1] if k + 1 < len(argv) else ""
-        if argv[k] in DASH_VALUES and value.startswith("-") and not value.startswith("--"):
-            out.append(f"{argv[k]}={value}")
-            k += 2
-            continue
-        out.append(argv[k])
-        k += 1
-    return out
 
 
 def choices_text() -> str:
     """The methods and scenarios ``eval`` knows, for its help (read from the registries)."""
-    from agents import METHODS
-    from autotamp_envs import scenario_class, scenario_names
-
     lines = ["methods:"]
     for name, cls in METHODS.items():
         notes = [cls.family]
@@ -178,24 +66,19 @@ def choices_text() -> str:
 
 def build_jobs(args: argparse.Namespace) -> tuple[list[dict[str, Any]], str | None]:
     """The (method, case) jobs the arguments ask for, or a UsageError naming the problem."""
-    from agents import METHODS
-    from agents.llm.spec_string import is_interactive
-    from autotamp.eval.slices import case_ids, select
-    from autotamp_envs import scenario_names
-
-    plugins = [m for arg in args.plugin for m in _split(arg)]
+    plugins = plugin_names(args.plugin)
     try:
         load_plugins(plugins)
     except ImportError as error:
         raise UsageError(f"--plugin: {error}") from None
     known = scenario_names()
-    methods = _split(args.method)
+    methods = split_list(args.method)
     unknown = [m for m in methods if m not in METHODS]
     if unknown or not methods:
         raise UsageError(
             f"unknown method {unknown[0] if unknown else '(none)'!r}; known: {', '.join(METHODS)}"
         )
-    scenarios = list(known) if args.scenario == "all" else _split(args.scenario)
+    scenarios = list(known) if args.scenario == "all" else split_list(args.scenario)
     bad = [s for s in scenarios if s not in known]
     if bad or not scenarios:
         raise UsageError(
@@ -222,14 +105,15 @@ def build_jobs(args: argparse.Namespace) -> tuple[list[dict[str, Any]], str | No
             f"method {needing[0]!r} needs an LLM: add --llm anthropic:MODEL (with "
             "ANTHROPIC_API_KEY set), openai:URL#MODEL, replay:DIR or scripted:FILE"
         )
-    from autotamp_envs import dataset
-
     jobs = []
     chosen_any = False
     found_ids: set[str] = set()
     skipped: dict[str, list[str]] = {}
     for scenario in scenarios:
-        cases = dataset.load(scenario)
+        try:
+            cases = dataset.load(scenario)
+        except dataset.MissingCases as error:
+            raise UsageError(str(error)) from None
         ids = [case.id for case in cases]
         try:
             chosen = select(list(range(len(cases))), args.cases, ids)
@@ -277,22 +161,12 @@ def build_jobs(args: argparse.Namespace) -> tuple[list[dict[str, Any]], str | No
     return jobs, model
 
 
-def load_plugins(modules: list[str]) -> None:
-    """Import each module (a plugin registers its scenarios at import)."""
-    import importlib
-
-    for name in modules:
-        importlib.import_module(name)
-
-
 def _check_llm(spec: str, cache: str | None) -> str:
     """Builds the client once here, so a bad spec or a missing key fails before any work."""
     return str(_client(spec, cache).model)
 
 
 def _client(spec: str, cache: str | None) -> Any:
-    from agents.llm import LLMError, make_client
-
     try:
         return make_client(spec, cache_dir=cache)
     except (LLMError, ValueError, ImportError) as error:
@@ -333,15 +207,9 @@ def run_eval(args: argparse.Namespace) -> int:
 
 
 def _run_locked(args: argparse.Namespace, jobs: list[dict[str, Any]], out: Path) -> int:
-    from agents.llm import LLMError
-    from autotamp.eval.errors import error_counts, summary
-    from autotamp.eval.progress_bar import Progress
-    from autotamp.eval.runner import RunStopped, execute
-    from autotamp.eval.store import ResultStore, row_key, settled
-
     try:
-        record_command(out, args)
-        store = ResultStore(out / "results.jsonl")
+        record_command(out, args, list(dict.fromkeys(job["scenario"] for job in jobs)))
+        store = ResultStore(run_folder.results_path(out))
         done = store.done()
     except UsageError as error:
         return _fail(error, 2)
@@ -391,13 +259,14 @@ def _run_locked(args: argparse.Namespace, jobs: list[dict[str, Any]], out: Path)
     return 0
 
 
-def record_command(out: Path, args: argparse.Namespace) -> None:
-    """Appends this run's arguments to ``OUT/command.json``; refuses other arguments.
+def record_command(out: Path, args: argparse.Namespace, scenarios: list[str]) -> None:
+    """Appends this run's arguments and identity to ``OUT/command.json``; refuses a change.
 
-    Resuming a directory with arguments that change what its rows mean would
-    mix two experiments in one table, so it needs ``--force``.
+    Resuming a directory with arguments that change what its rows mean, or
+    after the code or one of its scenarios changed, would mix two experiments
+    in one table, so it needs ``--force``.
     """
-    path = out / "command.json"
+    path = out / run_folder.COMMAND
     runs: list[dict[str, Any]] = []
     if path.exists():
         try:
@@ -419,10 +288,19 @@ def record_command(out: Path, args: argparse.Namespace) -> None:
             f"{out} holds a run with other arguments ({changed}); use another --out, "
             "or --force to add these pairs to it"
         )
+    identity = run_identity(scenarios)
+    recorded_identity = next((r["identity"] for r in reversed(runs) if "identity" in r), None)
+    changes = identity_changes(recorded_identity, identity) if recorded_identity else []
+    if changes and not args.force:
+        raise UsageError(
+            f"{out} holds results of other code or scenarios ({'; '.join(changes)}); "
+            "use another --out, or --force to add these pairs to it"
+        )
     arguments = {k: v for k, v in vars(args).items() if k != "run" and _plain_json(v)}
     runs.append(
         {
             "settings": settings,
+            "identity": identity,
             "arguments": arguments,
             "argv": sys.argv[1:],
             "pid": os.getpid(),
@@ -435,6 +313,8 @@ def record_command(out: Path, args: argparse.Namespace) -> None:
 
 
 def _plain_json(value: Any) -> bool:
+    if isinstance(value, list):
+        return all(_plain_json(v) for v in value)
     return value is None or isinstance(value, (str, int, float, bool))
 
 
@@ -445,26 +325,29 @@ def _fail(message: object, status: int) -> int:
 
 
 def write_report(out: Path, *, pictures: bool = True) -> str:
-    from autotamp.eval.store import ResultStore
-    from autotamp.eval.tables import Report
-
-    rows = list(ResultStore(out / "results.jsonl").rows())
+    rows = list(ResultStore(run_folder.results_path(out)).rows())
     report = Report(rows)
     paths = report.write(out)
-    from autotamp.report.site import write_site
-
     paths["html"] = write_site(out, rows, pictures=pictures)
     listing = ", ".join(str(p) for p in paths.values())
     return f"{report.markdown()}\nWritten: {listing}"
 
 
-def run_report(directories: list[str], *, out: str, pictures: bool = True) -> int:
-    """``autotamp report DIR...``: one run's tables and site, or several runs compared."""
-    from autotamp.report.compare import compare, write_comparison
+def run_report(
+    directories: list[str], *, out: str, pictures: bool = True, plugins: list[str] | None = None
+) -> int:
+    """``autotamp report DIR...``: one run's tables and site, or several runs compared.
 
+    ``plugins`` are imported first, so the pictures of a plugin's scenarios can be drawn.
+    """
+    try:
+        load_plugins(plugins or [])
+    except ImportError as error:
+        print(f"autotamp report: --plugin: {error}", file=sys.stderr)
+        return 2
     for directory in directories:
-        if not (Path(directory) / "results.jsonl").exists():
-            print(f"autotamp report: no results.jsonl in {directory}", file=sys.stderr)
+        if not run_folder.has_results(directory):
+            print(f"autotamp report: no {run_folder.RESULTS} in {directory}", file=sys.stderr)
             return 2
     for directory in directories:
         print(write_report(Path(directory), pictures=pictures))

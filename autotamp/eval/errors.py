@@ -19,6 +19,8 @@ ERROR_KINDS = ("llm", "replay_miss", "disk", "worker_crash")
 
 def error_kind(error: BaseException) -> str | None:
     """The infrastructure kind of an exception raised by a pair, or None for the method's own."""
+    # Imported here, not at the top: this module is on the path of every command's parser
+    # (``autotamp --help``), and ``agents`` loads the methods and CasADi (~1 s).
     from agents.llm.client import LLMError, ReplayMissError
 
     if isinstance(error, ReplayMissError):

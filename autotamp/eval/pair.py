@@ -13,8 +13,12 @@ from functools import partial
 from pathlib import Path
 from typing import Any
 
-from agents.llm.cache import slug
+from agents import make_agent
+from agents.episode import make_env, run_episode
+from agents.llm import make_client
+from autotamp.eval.run_folder import episode_file, pair_folder
 from autotamp.eval.store import plain
+from autotamp_envs.registry import load_plugins
 
 ROW_FIELDS = (
     "case_id",
@@ -35,18 +39,8 @@ ROW_FIELDS = (
 )
 
 
-def pair_folder(method: str, model: str | None) -> str:
-    """The folder name of a (method, model)'s files under a scenario: episodes, pages, pictures."""
-    return slug(f"{method}-{model or 'none'}")
-
-
 def run_pair(job: dict[str, Any]) -> dict[str, Any]:
     """Runs ``job["method"]`` on case ``job["case"]`` of ``job["scenario"]``; returns the row."""
-    from agents import make_agent
-    from agents.episode import make_env, run_episode
-    from agents.llm import make_client
-    from autotamp.eval.command import load_plugins
-
     load_plugins(list(job.get("plugins") or []))
     llm = None
     if job.get("llm"):
@@ -65,13 +59,9 @@ def run_pair(job: dict[str, Any]) -> dict[str, Any]:
     row = {k: outcome.get(k) for k in ROW_FIELDS}
     out = job.get("out")
     if out:
-        path = (
-            Path(out)
-            / "episodes"
-            / job["scenario"]
-            / pair_folder(job["method"], job.get("model"))
-            / f"{int(job['case']):04d}.json"
-        )
+        folder = pair_folder(job["method"], job.get("model"))
+        relative = episode_file(job["scenario"], folder, int(job["case"]))
+        path = Path(out) / relative
         path.parent.mkdir(parents=True, exist_ok=True)
         episode = {
             "job": {k: v for k, v in job.items() if k not in ("out", "cache")},
@@ -83,5 +73,5 @@ def run_pair(job: dict[str, Any]) -> dict[str, Any]:
         tmp = path.with_suffix(".tmp")
         tmp.write_text(json.dumps(episode, default=partial(plain, lenient=True)))
         os.replace(tmp, path)
-        row["episode"] = str(path.relative_to(out))
+        row["episode"] = str(relative)
     return row

@@ -10,6 +10,8 @@ import re
 from collections.abc import Sequence
 from typing import TypeVar
 
+import numpy as np
+
 T = TypeVar("T")
 
 _SLICE_RE = re.compile(r"\s*(-?\d+)?\s*:\s*(-?\d+)?\s*(?::\s*(-?\d+)?\s*)?")
@@ -77,8 +79,6 @@ def select(items: Sequence[T], spec: str | None, ids: Sequence[str] | None = Non
 
 def spread(n: int, limit: int | None) -> list[int]:
     """``limit`` indices spread evenly over ``range(n)`` (all of them without a limit)."""
-    import numpy as np
-
     if limit is None or limit >= n:
         return list(range(n))
     picks = np.linspace(0, n - 1, limit).round().astype(int)

@@ -18,6 +18,18 @@ from typing import Any
 
 import numpy as np
 
+from autotamp.eval.progress_bar import Progress
+from autotamp.eval.run_folder import results_path
+from autotamp.eval.runner import execute
+from autotamp.eval.slices import spread
+from autotamp.eval.store import ResultStore, settled
+from autotamp_envs import dataset, get_scenario
+from autotamp_envs.dataset.build import hand_made_plan, reference_plans
+from autotamp_envs.env import AutoTAMPParallelEnv
+from autotamp_envs.scenario import LIMIT_SPEED_FRACTION
+from planners import STLPlanner
+from planners.planning.nlp import clear_cache
+
 #: The job function the pool imports in each worker.
 JOB_FUNCTION = "autotamp.eval.sweep:sweep_case"
 #: The method name sweep rows carry in the results file.
@@ -35,9 +47,6 @@ def _planner(shape: tuple[Any, ...], timeout: float) -> Any:
     """
     global _PLANNER
     if _PLANNER is None or _PLANNER.timeout != timeout or shape != _SHAPE[0]:
-        from planners import STLPlanner
-        from planners.planning.nlp import clear_cache
-
         clear_cache()
         gc.collect()
         _PLANNER = STLPlanner(seed=0, timeout=timeout)
@@ -52,9 +61,6 @@ def solve_case(scenario: str, case_id: str | int, *, timeout: float = 30.0) -> d
     reference plans (its hand-made plan, then the plan behind its limit) handed
     to ``STLPlanner.refine`` as seeds, and the row says so (``seeded``, ``seed``).
     """
-    from autotamp_envs import dataset, get_scenario
-    from autotamp_envs.env import AutoTAMPParallelEnv
-
     case = dataset.case_for(scenario, case_id)
     planner = _planner((scenario, case.instance, case.task_number), timeout)
     sc = get_scenario(scenario)
@@ -101,10 +107,6 @@ def _seeded(planner: Any, scenario: str, case: Any, problem: Any) -> tuple[Any, 
     """``STLPlanner.refine`` from the case's reference plans: its hand-made plan, then the
     fastest verified ones (the planner at 0.8 vmax and the hand-made plan, shortest
     first). ``(None, "")`` where the case has neither."""
-    from autotamp_envs import get_scenario
-    from autotamp_envs.dataset.build import hand_made_plan, reference_plans
-    from autotamp_envs.scenario import LIMIT_SPEED_FRACTION
-
     sc = get_scenario(scenario)
     group = type(sc).group()
     raw = {
@@ -148,12 +150,6 @@ def sweep(
     Rows go to ``OUT/results.jsonl``; rerunning resumes. Returns 0 when every
     case succeeded, 1 otherwise (the failures are printed).
     """
-    from autotamp.eval.progress_bar import Progress
-    from autotamp.eval.runner import execute
-    from autotamp.eval.slices import spread
-    from autotamp.eval.store import ResultStore, settled
-    from autotamp_envs import dataset
-
     work = []
     for name in scenarios:
         cases = dataset.load(name)
@@ -168,7 +164,7 @@ def sweep(
                     "planner_timeout": timeout,
                 }
             )
-    store = ResultStore(Path(out) / "results.jsonl")
+    store = ResultStore(results_path(out))
     t0 = time.perf_counter()
     execute(
         work,

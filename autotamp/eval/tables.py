@@ -18,16 +18,17 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from agents import METHODS
+from autotamp.eval import run_folder
 from autotamp.eval.errors import is_error
 from autotamp.eval.store import settled
+from autotamp_envs import scenario_class, scenario_names
 
 TABLE_TITLES = ("Table I: single-agent scenarios", "Table II: multi-agent scenarios")
 
 
 def tables() -> dict[str, tuple[str, ...]]:
     """Table title -> its scenarios: one robot in Table I, several in Table II (registry order)."""
-    from autotamp_envs import scenario_class, scenario_names
-
     single = tuple(n for n in scenario_names() if scenario_class(n).n_agents == 1)
     multi = tuple(n for n in scenario_names() if scenario_class(n).n_agents > 1)
     return dict(zip(TABLE_TITLES, (single, multi), strict=True))
@@ -35,8 +36,6 @@ def tables() -> dict[str, tuple[str, ...]]:
 
 def scenario_note(name: str) -> str:
     """What the tables print for a scenario (its constraint type, as the paper's columns)."""
-    from autotamp_envs import scenario_class
-
     try:
         return scenario_class(name).constraint or name
     except ValueError:
@@ -44,15 +43,11 @@ def scenario_note(name: str) -> str:
 
 
 def _method_order() -> dict[str, int]:
-    from agents import METHODS
-
     return {m: i for i, m in enumerate(METHODS)}
 
 
 def method_label(method: str) -> tuple[str, str]:
     """``(family, label)`` of a method for the tables, from its class."""
-    from agents import METHODS
-
     cls = METHODS.get(method)
     if cls is None:
         return ("Other", method)
@@ -190,7 +185,7 @@ class Report:
     def write(self, directory: str | Path) -> dict[str, Path]:
         out = Path(directory)
         out.mkdir(parents=True, exist_ok=True)
-        paths = {"markdown": out / "table.md", "csv": out / "table.csv"}
+        paths = {"markdown": out / run_folder.TABLE_MARKDOWN, "csv": out / run_folder.TABLE_CSV}
         paths["markdown"].write_text(self.markdown())
         buffer = io.StringIO()
         writer = csv.writer(buffer)

@@ -18,8 +18,10 @@ from typing import Any
 
 import numpy as np
 
-from autotamp.eval.pair import pair_folder
+import autotamp_envs
+from autotamp.eval.run_folder import episode_file, pair_folder, results_path
 from autotamp.eval.store import ResultStore
+from autotamp_envs import dataset
 
 #: A policy: (observations per robot, the environment) -> a velocity command per robot.
 Policy = Callable[[dict[str, Any], Any], dict[str, np.ndarray]]
@@ -29,8 +31,6 @@ def velocity_episode(
     scenario: str, policy: Policy, *, case: int, seed: int = 0, **env_kwargs: Any
 ) -> dict[str, Any]:
     """One episode of ``policy`` on dataset case ``case``: its row and its episode record."""
-    import autotamp_envs
-
     env = autotamp_envs.parallel_env(scenario, control="velocity", **env_kwargs)
     obs, _ = env.reset(seed=seed, options={"case": case})
     series: dict[str, list[float]] = {"t": [], "reward": [], "robustness": []}
@@ -57,13 +57,12 @@ def write_velocity_run(
     out: str | os.PathLike, method: str, scenario: str, episodes: Iterable[tuple[int, dict]]
 ) -> Path:
     """Appends ``(case, episode)`` records of :func:`velocity_episode` to a results directory."""
-    from autotamp_envs import dataset
-
     out = Path(out)
-    store = ResultStore(out / "results.jsonl")
+    store = ResultStore(results_path(out))
     cases = dataset.load(scenario)
     for case, episode in episodes:
-        path = out / "episodes" / scenario / pair_folder(method, None) / f"{int(case):04d}.json"
+        relative = episode_file(scenario, pair_folder(method, None), int(case))
+        path = out / relative
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(episode))
         store.append(
@@ -74,7 +73,7 @@ def write_velocity_run(
                 "case": int(case),
                 "case_id": cases[int(case)].id,
                 "model": None,
-                "episode": str(path.relative_to(out)),
+                "episode": str(relative),
             }
         )
     return out

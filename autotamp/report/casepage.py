@@ -13,7 +13,9 @@ import json
 import math
 from typing import Any
 
+from autotamp.eval.errors import is_error
 from autotamp.report.webpage import esc, legend, page, table, token_diff
+from planners.stl import parse
 
 #: Characters of a prompt shown before the reader opens it whole.
 PROMPT_EXCERPT = 600
@@ -21,8 +23,6 @@ PROMPT_EXCERPT = 600
 
 def verdict(row: dict[str, Any]) -> str:
     """``success``, ``failure`` (a result) or ``error`` (the pair could not run)."""
-    from autotamp.eval.errors import is_error
-
     if is_error(row):
         return "error"
     return "success" if row.get("success") else "failure"
@@ -58,8 +58,6 @@ def reasons(row: dict[str, Any]) -> list[str]:
 
 
 def _same_formula(a: str, b: str) -> bool:
-    from planners.stl import parse
-
     try:
         return parse(a) == parse(b)
     except ValueError:

@@ -16,7 +16,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from autotamp.eval.pair import pair_folder
+from autotamp.eval import run_folder
+from autotamp.eval.run_folder import pair_folder, pair_stem
+from autotamp.eval.store import ResultStore, settled
+from autotamp.eval.tables import Report, markdown_table, method_label, tables
 from autotamp.report.casepage import verdict
 from autotamp.report.webpage import esc, page, table
 
@@ -28,8 +31,6 @@ class Column:
     method: str
 
     def title(self) -> str:
-        from autotamp.eval.tables import method_label
-
         label = method_label(self.method)[1]
         model = "" if self.model == "-" else f", {self.model}"
         return f"{self.run}: {label}{model}" if self.run else f"{label}{model}"
@@ -80,8 +81,6 @@ class Comparison:
         return out
 
     def markdown(self) -> str:
-        from autotamp.eval.tables import markdown_table
-
         diffs = self.differences()
         return "\n".join(
             [
@@ -96,14 +95,12 @@ class Comparison:
 
 def compare(directories: Sequence[str | os.PathLike]) -> Comparison:
     """Reads every run's results; ``ValueError`` names a directory without results."""
-    from autotamp.eval.store import ResultStore, settled
-
     paths = [Path(d) for d in directories]
     for d in paths:
-        if not (d / "results.jsonl").exists():
-            raise ValueError(f"no results.jsonl in {d}")
+        if not run_folder.has_results(d):
+            raise ValueError(f"no {run_folder.RESULTS} in {d}")
     runs = [
-        (label, d, settled(ResultStore(d / "results.jsonl").rows()))
+        (label, d, settled(ResultStore(run_folder.results_path(d)).rows()))
         for label, d in zip(_labels(paths), paths, strict=True)
     ]
     return compare_rows(runs)
@@ -111,8 +108,6 @@ def compare(directories: Sequence[str | os.PathLike]) -> Comparison:
 
 def compare_rows(runs: Sequence[tuple[str, Path, list[dict[str, Any]]]]) -> Comparison:
     """The comparison of ``(label, directory, rows)`` runs, one row per pair each."""
-    from autotamp.eval.tables import Report, tables
-
     columns: list[Column] = []
     outcomes: dict[tuple[str, int], dict[Column, tuple[str, dict[str, Any]]]] = {}
     links: dict[Column, Path] = {}
@@ -159,13 +154,15 @@ def write_comparison(comparison: Comparison, out: str | os.PathLike) -> Path:
             state = by[column][0]
             css, mark = marks[state]
             folder = pair_folder(column.method, None if column.model == "-" else column.model)
-            page_path = comparison.links[column] / "cases" / scenario / folder / f"{case:04d}.html"
+            page_path = comparison.links[column] / run_folder.page_file(
+                pair_stem(scenario, folder, case)
+            )
             href = os.path.relpath(page_path, target_dir)
             rows.append(f"<td class='{css}'><a href='{esc(href)}'>{mark} {esc(state)}</a></td>")
         rows.append("</tr>")
     rows.append("</tbody></table>")
     runs = "".join(
-        f"<li>{esc(label)}: <a href='{esc(os.path.relpath(d / 'index.html', target_dir))}'>"
+        f"<li>{esc(label)}: <a href='{esc(os.path.relpath(d / run_folder.INDEX, target_dir))}'>"
         f"{esc(d)}</a></li>"
         for label, d in dict((c.run, comparison.links[c]) for c in comparison.columns).items()
     )
@@ -182,6 +179,6 @@ def write_comparison(comparison: Comparison, out: str | os.PathLike) -> Path:
         f"<h2>Cases where they disagree ({len(diffs)})</h2>",
         "".join(rows) if diffs else "<p>None: every case has the same outcome in every run.</p>",
     ]
-    path = target_dir / "index.html"
+    path = target_dir / run_folder.INDEX
     path.write_text(page("autotamp: runs compared", body))
     return path

@@ -4,7 +4,8 @@
 (sortable), failure reasons per method, and per scenario a grid with the
 methods as columns and the cases as rows, each cell a thumbnail linking to
 the pair's page ``OUT/cases/<scenario>/<method>-<model>/<case>.html``.
-Pictures are SVG files under ``OUT/pictures/``, drawn once per episode (a
+Pictures are SVG files under ``OUT/pictures/`` (every name of the run folder is
+in :mod:`autotamp.eval.run_folder`), drawn once per episode (a
 picture newer than its episode file is kept). Everything is plain files that
 work opened from disk, offline.
 """
@@ -19,10 +20,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from autotamp.eval.pair import pair_folder
+from autotamp.eval import run_folder
+from autotamp.eval.run_folder import pair_folder, pair_stem
 from autotamp.eval.store import settled
+from autotamp.eval.tables import Report, method_label, scenario_note, tables
 from autotamp.report.casepage import case_page, reasons, verdict
+from autotamp.report.compare import compare_rows
+from autotamp.report.pictures import episode_svg, series_svg
 from autotamp.report.webpage import esc, legend, page, table
+from autotamp_envs import dataset
+from autotamp_envs.registry import get_scenario
 
 #: Points of an executed path drawn at most (paths are sampled at the simulation's rate).
 DRAWN_POINTS = 400
@@ -66,16 +73,14 @@ class Pair:
 
     @property
     def stem(self) -> str:
-        return f"{self.row['scenario']}/{self.folder}/{int(self.row['case']):04d}"
+        return pair_stem(self.row["scenario"], self.folder, int(self.row["case"]))
 
     @property
     def page(self) -> str:
-        return f"cases/{self.stem}.html"
+        return run_folder.page_file(self.stem)
 
 
 def _label(method: str, model: str) -> str:
-    from autotamp.eval.tables import method_label
-
     label = method_label(method)[1]
     return label if model == "-" else f"{label} ({model})"
 
@@ -87,8 +92,6 @@ class _Cases:
         self.cases: dict[str, list[Any] | None] = {}
 
     def case(self, scenario: str, index: int) -> Any:
-        from autotamp_envs import dataset
-
         if scenario not in self.cases:
             try:
                 self.cases[scenario] = dataset.load(scenario)
@@ -107,16 +110,13 @@ def _thin(path: list[list[float]]) -> list[list[float]]:
 
 def _draw(out: Path, pair: Pair, episode: dict[str, Any], case: Any, fresh_after: float) -> None:
     """Writes the pair's pictures unless they are newer than its episode file."""
-    from autotamp.report.pictures import episode_svg
-    from autotamp_envs.registry import get_scenario
-
     steps = episode.get("steps") or [
         {"plans": None, "trajectories": episode.get("trajectories"), "attempt": 1}
     ]
     scenario = get_scenario(pair.row["scenario"])
     for k, step in enumerate(steps, start=1):
         last = k == len(steps)
-        rel = f"pictures/{pair.stem}.svg" if last else f"pictures/{pair.stem}-a{k}.svg"
+        rel = run_folder.picture_file(pair.stem, None if last else k)
         caption = pair.state
         if len(steps) > 1:
             said = "; ".join(reasons(step)) if "violations" in step else ""
@@ -189,15 +189,13 @@ def _series(episode: dict[str, Any] | None) -> str | None:
     """The reward and robustness plot of a velocity episode (``series`` in its file)."""
     if not episode or not episode.get("series"):
         return None
-    from autotamp.report.pictures import series_svg
-
     data = episode["series"]
     named = {k: v for k, v in data.items() if k != "t"}
     return series_svg(data["t"], named)
 
 
 def _command_lines(out: Path) -> list[str]:
-    path = out / "command.json"
+    path = out / run_folder.COMMAND
     try:
         recorded = json.loads(path.read_text())
     except (OSError, ValueError):
@@ -213,8 +211,6 @@ def _command_lines(out: Path) -> list[str]:
 
 
 def _tables_html(rows: list[dict[str, Any]]) -> list[str]:
-    from autotamp.eval.tables import Report, scenario_note, tables
-
     report = Report(rows)
     known = report.scenarios()
     groups = tables()
@@ -299,8 +295,6 @@ def write_site(
     out: str | os.PathLike, rows: list[dict[str, Any]], *, pictures: bool = True
 ) -> Path:
     """Writes the whole site of a run into ``out``; returns the path of ``index.html``."""
-    from autotamp.eval.tables import Report
-
     out = Path(out)
     pairs = build_pairs(out, rows, pictures=pictures)
     counts = Counter(p.state for p in pairs)
@@ -319,8 +313,6 @@ def write_site(
         body.append("<pre>" + esc("\n".join(commands)) + "</pre>")
     body += ["<h2 id='tables'>Tables</h2>", *_tables_html([p.row for p in pairs])]
     if len(columns) > 1:
-        from autotamp.report.compare import compare_rows
-
         versus = compare_rows([("", out, [p.row for p in pairs])])
         body += [
             "<h2 id='versus'>Method against method</h2>",
@@ -357,6 +349,6 @@ def write_site(
             _grid(scenario, mine, present),
             "</section>",
         ]
-    path = out / "index.html"
+    path = out / run_folder.INDEX
     path.write_text(page(f"autotamp evaluation: {out.resolve().name}", body))
     return path

@@ -12,6 +12,8 @@ import html
 import re
 from collections.abc import Iterable, Sequence
 
+from autotamp.report.pictures import robot_color
+
 STYLE = """
 body{font-family:system-ui,sans-serif;margin:1.5em auto;max-width:1400px;padding:0 1em;
 color:#222;line-height:1.4}
@@ -123,7 +125,6 @@ def table(
 
 def legend(n_robots: int) -> str:
     """What the pictures' marks mean, with the colour of each robot."""
-    from autotamp.report.pictures import robot_color
 
     def mark(svg: str, text: str) -> str:
         return (

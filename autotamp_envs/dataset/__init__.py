@@ -22,43 +22,20 @@ memory from its instruction files and start draws.
 from __future__ import annotations
 
 import json
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from autotamp_envs.registry import get_scenario, scenario_class, scenario_names
+from autotamp_envs.dataset.build import skeleton
+from autotamp_envs.dataset.grouping import group_scenario, groups
+from autotamp_envs.registry import get_scenario, on_unregister, scenario_class, scenario_names
 from autotamp_envs.routes import Point
 from autotamp_envs.scenario import Scenario, Task, load_data
 
 #: The file the built-in cases are read from (under ``autotamp_envs/data``).
 DATA_FILE = "dataset.json"
-
-
-def groups() -> dict[str, tuple[str, ...]]:
-    """Dataset group -> its registered scenarios, in registration order."""
-    out: dict[str, list[str]] = {}
-    for name in scenario_names():
-        out.setdefault(scenario_class(name).group(), []).append(name)
-    return {g: tuple(names) for g, names in out.items()}
-
-
-def _members(group: str) -> tuple[str, ...]:
-    members = groups().get(group)
-    if not members:
-        raise ValueError(f"unknown dataset group {group!r}; groups: {', '.join(groups())}")
-    return members
-
-
-def limited_members(group: str) -> tuple[str, ...]:
-    """The group's scenarios with a hard time limit (each stores a limit per case)."""
-    return tuple(n for n in _members(group) if scenario_class(n).hard_time_limit)
-
-
-def group_scenario(group: str) -> Scenario:
-    """The scenario whose geometry and limits a group's cases are built on: its first
-    member with a hard time limit, else its first member."""
-    return get_scenario((limited_members(group) or _members(group))[0])
 
 
 @dataclass(frozen=True)
@@ -105,30 +82,69 @@ _CASES: dict[str, tuple[Case, ...]] = {}
 _IDS: dict[str, dict[str, int]] = {}
 
 
+class MissingCases(ValueError):
+    """A group's cases need building first; the message names the command that builds them."""
+
+
+def plugin_reference(cls: type[Scenario]) -> str:
+    """What ``--plugin`` takes to import the module defining ``cls``: its file for a
+    top-level module (found from any folder), else its dotted name."""
+    module = sys.modules.get(cls.__module__)
+    where = getattr(module, "__file__", None)
+    if "." not in cls.__module__ and where and cls.__module__ != "__main__":
+        return str(Path(where).resolve())
+    return "YOUR_MODULE" if cls.__module__ == "__main__" else cls.__module__
+
+
+def build_command(cls: type[Scenario], path: Path) -> str:
+    """The exact ``autotamp dataset --build`` command that writes a group's cases to ``path``."""
+    plugin = "" if cls.built_in() else f" --plugin {plugin_reference(cls)}"
+    return f"autotamp dataset --build{plugin} --scenario {cls.name} --path {path}"
+
+
+def _own_file(group: str) -> type[Scenario] | None:
+    """The group's member that names its own cases file (``dataset_file``), if one does."""
+    return next(
+        (scenario_class(n) for n in groups()[group] if scenario_class(n).dataset_file), None
+    )
+
+
 def group_data(group: str) -> dict[str, Any]:
-    """The stored (or, where nothing needs planning, freshly drawn) tasks and cases of a group."""
+    """The stored (or, where nothing needs planning, freshly drawn) tasks and cases of a group.
+
+    A group that needs planning (a hard time limit) and has no stored cases is a
+    :class:`MissingCases` error naming the command that builds them.
+    """
     if group in _GROUP_DATA:
         return _GROUP_DATA[group]
     sc = group_scenario(group)
-    own = next(
-        (scenario_class(n).dataset_file for n in groups()[group] if scenario_class(n).dataset_file),
-        None,
-    )
-    if own is not None:
-        stored = json.loads(Path(own).read_text(encoding="utf-8"))["groups"]
+    cls = type(sc)
+    owner = _own_file(group)
+    path = owner.cases_path() if owner is not None else None
+    if path is not None and not path.exists():
+        if sc.hard_time_limit:
+            raise MissingCases(
+                f"the cases of {group} are not built yet ({path} does not exist): build them "
+                f"with `{build_command(cls, path)}`"
+            )
+        stored: dict[str, Any] = {}
+    elif path is not None:
+        stored = json.loads(path.read_text(encoding="utf-8"))["groups"]
     else:
         stored = load_data(DATA_FILE)["groups"]
     if group in stored:
         data = stored[group]
     elif sc.hard_time_limit:
-        raise ValueError(
-            f"no stored cases for {group!r}: its time limits need planning; build them with "
-            f"`autotamp dataset --build --scenario {sc.name} --path FILE` and set "
-            f"{type(sc).__name__}.dataset_file = FILE"
+        if path is None:
+            path = cls.own_path(f"{cls.name.lower()}_cases.json")
+            tail = f", then set {cls.__name__}.dataset_file = {path.name!r}"
+        else:
+            tail = ""
+        raise MissingCases(
+            f"no stored cases for {group}: its time limits need planning; build them with "
+            f"`{build_command(cls, path)}`{tail}"
         )
     else:
-        from autotamp_envs.dataset.build import skeleton
-
         data = skeleton(group)
     _GROUP_DATA[group] = data
     return data
@@ -139,6 +155,9 @@ def forget(scenario: str) -> None:
     _CASES.pop(scenario, None)
     _IDS.pop(scenario, None)
     _GROUP_DATA.clear()
+
+
+on_unregister(forget)
 
 
 def _cases(scenario: str) -> tuple[Case, ...]:

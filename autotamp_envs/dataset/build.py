@@ -25,8 +25,8 @@ from typing import Any
 
 import numpy as np
 
-from autotamp_envs.dataset import group_scenario, limited_members
-from autotamp_envs.dataset import groups as all_groups
+from autotamp_envs.dataset.grouping import group_scenario, limited_members
+from autotamp_envs.dataset.grouping import groups as all_groups
 from autotamp_envs.registry import get_scenario
 from autotamp_envs.scenario import LIMIT_SPEED_FRACTION, Task
 
