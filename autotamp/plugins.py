@@ -28,11 +28,12 @@ def plugin_names(values: Sequence[str]) -> list[str]:
     return [name.strip() for value in values for name in value.split(",") if name.strip()]
 
 
-def preload_plugins(argv: Sequence[str], prog: str) -> list[str] | None:
-    """Imports the plugins named in ``argv``; ``None`` (after a one-line error) when one fails."""
+def preload_plugins(argv: Sequence[str] | None, prog: str) -> list[str] | None:
+    """Imports the plugins named in ``argv`` (default: the process's arguments); ``None``
+    (after a one-line error) when one fails."""
     early = argparse.ArgumentParser(add_help=False)
     add_plugin_option(early)
-    known, _ = early.parse_known_args(list(argv))
+    known, _ = early.parse_known_args(list(sys.argv[1:] if argv is None else argv))
     plugins = plugin_names(known.plugin)
     if not plugins:
         return plugins

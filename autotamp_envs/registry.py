@@ -64,7 +64,13 @@ def register_scenario(cls: S) -> S:
             f"scenario name {name!r} is taken by {known.__module__}.{known.__qualname__}"
         )
     _CLASSES[name] = cls
-    _register_ids(name, cls.n_agents)
+    try:
+        _register_ids(name, cls.n_agents)  # builds the scenario once: a bad one fails here
+    except Exception:
+        if known is None:
+            del _CLASSES[name]
+            _OBJECTS.pop(name, None)
+        raise
     return cls
 
 
@@ -91,6 +97,10 @@ def on_unregister(listener: Callable[[str], None]) -> None:
         _ON_UNREGISTER.append(listener)
 
 
+class PluginError(ImportError):
+    """A plugin could not be imported, or its scenarios are not valid (the message says why)."""
+
+
 def load_plugins(modules: Iterable[str]) -> list[str]:
     """Import each plugin module (it registers its scenarios at import); returns their names.
 
@@ -98,7 +108,8 @@ def load_plugins(modules: Iterable[str]) -> list[str]:
     (``my_rooms``, ``mypackage.scenarios``) or the path of a ``.py`` file, whose
     folder is then put on ``sys.path``. The evaluation calls this in the command
     and again in every worker, so a plugin's scenarios exist wherever a case runs.
-    An ``ImportError`` names the plugin that could not be imported.
+    A :class:`PluginError` (an ``ImportError``) names the plugin that could not be
+    imported, or whose scenario is not valid (a bad name, an unknown region colour).
     """
     names = []
     for module in modules:
@@ -106,7 +117,7 @@ def load_plugins(modules: Iterable[str]) -> list[str]:
         if module.endswith(".py") or "/" in module or "\\" in module:
             path = Path(module).expanduser().resolve()
             if not path.is_file():
-                raise ImportError(f"no plugin file {module!r}")
+                raise PluginError(f"no plugin file {module!r}")
             folder = str(path.parent)
             if folder not in sys.path:
                 sys.path.insert(0, folder)
@@ -116,8 +127,8 @@ def load_plugins(modules: Iterable[str]) -> list[str]:
             sys.path.append(os.getcwd())
         try:
             importlib.import_module(name)
-        except ImportError as error:
-            raise ImportError(f"cannot import plugin {module!r}: {error}") from error
+        except (ImportError, ValueError, TypeError) as error:
+            raise PluginError(f"cannot import plugin {module!r}: {error}") from error
         names.append(name)
     return names
 

@@ -18,25 +18,15 @@ from typing import Any
 
 import numpy as np
 
-from autotamp_envs.scenario import Scenario, Task
+from autotamp_envs.scenario import REGION_COLORS, Scenario, Task
 
 #: Longest side of the map in pixels.
 MAP_PIXELS = 720
 MARGIN = 24
 TITLE = 30
 
-COLORS: dict[str, tuple[int, int, int]] = {
-    "cyan": (0, 190, 215),
-    "red": (215, 45, 45),
-    "green": (45, 165, 65),
-    "pink": (240, 130, 190),
-    "blue": (55, 105, 230),
-    "yellow": (235, 200, 30),
-    "purple": (140, 65, 180),
-    "orange": (245, 140, 25),
-    "gray": (128, 128, 128),
-    "black": (0, 0, 0),
-}
+#: Region colour name -> RGB (the one table, beside :class:`~autotamp_envs.scenario.Region`).
+COLORS = REGION_COLORS
 #: Robot colors, chosen apart from the region colors.
 AGENT_COLORS = [(230, 110, 0), (0, 130, 130), (130, 70, 20), (70, 70, 70)]
 
@@ -149,7 +139,7 @@ def draw_frame(
     surf = c.surf
     pg.draw.rect(surf, (245, 245, 245), c.rect(scenario.workspace))
     for r in inst.regions:
-        rgb = COLORS.get(r.color, COLORS["gray"])
+        rgb = COLORS[r.color]
         rect = c.rect(r.box)
         pg.draw.rect(surf, _tint(rgb), rect)
         pg.draw.rect(surf, rgb, rect, 2)

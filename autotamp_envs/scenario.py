@@ -39,14 +39,40 @@ def load_data(name: str) -> dict[str, Any]:
     return json.loads(text)
 
 
+#: The colours a region may have, as drawn (RGB). The text observation names the
+#: colour; the pictures paint it. Anything else is an error, not a silent grey.
+REGION_COLORS: dict[str, tuple[int, int, int]] = {
+    "cyan": (0, 190, 215),
+    "red": (215, 45, 45),
+    "green": (45, 165, 65),
+    "pink": (240, 130, 190),
+    "blue": (55, 105, 230),
+    "yellow": (235, 200, 30),
+    "purple": (140, 65, 180),
+    "orange": (245, 140, 25),
+    "gray": (128, 128, 128),
+    "black": (0, 0, 0),
+}
+
+
 @dataclass(frozen=True)
 class Region:
-    """A named box the task talks about (rooms, keys, doors, goals): never an obstacle."""
+    """A named box the task talks about (rooms, keys, doors, goals): never an obstacle.
+
+    ``color`` is one of :data:`REGION_COLORS`.
+    """
 
     name: str
     color: str
     function: str
     box: Box
+
+    def __post_init__(self) -> None:
+        if self.color not in REGION_COLORS:
+            raise ValueError(
+                f"region {self.name!r}: unknown colour {self.color!r}; the colours are "
+                f"{', '.join(REGION_COLORS)}"
+            )
 
 
 @dataclass(frozen=True)

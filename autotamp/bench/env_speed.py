@@ -33,6 +33,7 @@ import numpy as np
 
 import autotamp_envs
 from autotamp.bench import bench_parser
+from autotamp.plugins import add_plugin_option, preload_plugins
 
 
 def time_waypoint_step(scenario: str, repeats: int, seed: int) -> dict[str, float]:
@@ -137,7 +138,10 @@ def time_mpe2(steps: int, seed: int) -> dict[str, float] | None:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print the figures (``--json`` for one JSON object)."""
+    if preload_plugins(argv, "autotamp bench env") is None:
+        return 2
     parser = bench_parser("autotamp bench env", __doc__)
+    add_plugin_option(parser)
     parser.add_argument(
         "--scenario",
         nargs="+",

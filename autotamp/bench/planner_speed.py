@@ -39,6 +39,7 @@ from autotamp.bench import bench_parser
 from autotamp.bench.random_problems import generate
 from autotamp.bench.rewrites import rewrites
 from autotamp.eval.slices import spread
+from autotamp.plugins import add_plugin_option, preload_plugins
 from autotamp_envs import dataset, scenario_names
 from autotamp_envs.checker import check
 from autotamp_envs.scenarios.houseworld import TASK_FORMULAS
@@ -202,7 +203,10 @@ def format_table(summary: list[dict[str, Any]]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark, print the table, write the rows (``--json``)."""
+    if preload_plugins(argv, "autotamp bench planner") is None:
+        return 2
     parser = bench_parser("autotamp bench planner", __doc__)
+    add_plugin_option(parser)
     parser.add_argument(
         "--scenario",
         action="append",

@@ -124,7 +124,7 @@ def episode_svg(
         parts.append(f"<title>{html.escape(title)}</title>")
     parts.append(frame.box(scenario.workspace, fill="#f5f5f5", stroke="#000"))
     for r in inst.regions:
-        rgb = COLORS.get(r.color, COLORS["gray"])
+        rgb = COLORS[r.color]
         parts.append(frame.box(r.box, fill=_tint(rgb), stroke=_hex(rgb), stroke_width="2"))
     for o in inst.obstacles:
         fill = "#000" if o.kind == "inadmissible" else "#3c3c3c"

@@ -273,6 +273,7 @@ def total() -> int:
 
 
 def _limit_text(case: Case) -> str:
+    """The limit and where it came from; the paper's rule is named only where it gave it."""
     if case.time_limit is None:
         return "none (no hard limit)"
     info = case.limit_info or {}
@@ -284,8 +285,17 @@ def _limit_text(case: Case) -> str:
         )
     if info.get("source_limit") is not None:
         parts.append(f"source limit {info['source_limit']:g} s")
-    tail = f" ({'; '.join(parts)}; the larger is kept)" if parts else ""
-    return f"{case.time_limit:g} s{tail}"
+    if not parts:
+        return f"{case.time_limit:g} s"
+    sc = get_scenario(case.scenario)
+    paper = Scenario.time_limit(sc, sc.instances[case.instance], info.get("reference_duration"))
+    if paper is None or abs(paper - case.time_limit) > 1e-9:
+        rule = f"{type(sc).__name__}.time_limit, the scenario's own rule, gives this limit"
+    elif len(parts) == 2:
+        rule = "the larger is kept"
+    else:
+        rule = "rounded up to 0.01 s" if info.get("reference_duration") is not None else ""
+    return f"{case.time_limit:g} s ({'; '.join(parts + ([rule] if rule else []))})"
 
 
 def describe_case(case: Case) -> str:
