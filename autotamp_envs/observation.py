@@ -33,8 +33,10 @@ class DictObservation:
         self.scenario = scenario
         x0, x1, y0, y1 = scenario.workspace
         self.lo, self.hi = min(x0, y0) - 1.0, max(x1, y1) + 1.0
-        self.n_regions = max(len(i.regions) for i in scenario.instances)
-        self.n_obstacles = max(len(i.obstacles) for i in scenario.instances)
+        # At least one slot each (masked out where empty): a Gymnasium space cannot be
+        # empty, and a scenario of one's own may have no obstacles at all.
+        self.n_regions = max(1, *(len(i.regions) for i in scenario.instances))
+        self.n_obstacles = max(1, *(len(i.obstacles) for i in scenario.instances))
         n = scenario.n_agents
 
         def boxes(k: int, cols: int) -> spaces.Box:
@@ -74,9 +76,11 @@ class DictObservation:
         inst = self.scenario.instances[task.instance]
         goals, goal_mask = self.goals(task)
         regions = np.zeros((self.n_regions, 4), dtype=np.float32)
-        regions[: len(inst.regions)] = [r.box for r in inst.regions]
+        for k, r in enumerate(inst.regions):
+            regions[k] = r.box
         obstacles = np.zeros((self.n_obstacles, 4), dtype=np.float32)
-        obstacles[: len(inst.obstacles)] = [o.box for o in inst.obstacles]
+        for k, o in enumerate(inst.obstacles):
+            obstacles[k] = o.box
         return {
             "goals": np.clip(goals, self.lo, self.hi).astype(np.float32),
             "goal_mask": goal_mask,

@@ -13,6 +13,7 @@ import subprocess
 import sys
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -20,7 +21,8 @@ import pytest
 from pettingzoo.test import parallel_api_test
 
 import autotamp_envs
-from autotamp_envs import Scenario, dataset, register_scenario, unregister_scenario
+from autotamp_envs import Region, Scenario, dataset, register_scenario, unregister_scenario
+from autotamp_envs.dataset.build import build
 from autotamp_envs.routes import timed_polyline
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -106,3 +108,49 @@ def test_autotamp_eval_runs_it_through_a_plugin(toy: type[Scenario], tmp_path: P
     assert len(rows) == 4 and all(r["scenario"] == "ToyRooms" for r in rows)
     assert all(r["success"] for r in rows), [r.get("violations") for r in rows]
     assert "ToyRooms: Toy Constraint" in proc.stdout and "100.0% (4/4)" in proc.stdout
+
+
+def test_an_unknown_region_colour_is_an_error_naming_the_colours() -> None:
+    with pytest.raises(ValueError, match=r"unknown colour 'teal'; the colours are cyan, red"):
+        Region("A", "teal", "room", (0.5, 1.5, 0.5, 1.5))
+
+
+def _fixed_duration(group: str, case: dict, formula: str) -> dict:
+    """A stand-in reference duration (the build's ``durations`` hook), so nothing plans."""
+    return {"reference_duration": 2.0, "reference": "a test's plan"}
+
+
+def test_a_limit_of_its_own_rule_is_not_explained_by_the_papers(
+    toy: type[Scenario], tmp_path: Path
+) -> None:
+    class ToyLimit(toy):  # type: ignore[misc, valid-type]
+        name = "ToyLimit"
+        hard_time_limit = True
+        dataset_file = str(tmp_path / "toy_limit.json")
+
+        def time_limit(self, instance: Any, reference_duration: float | None) -> float:
+            return 9.0  # not the paper's rule (which gives 2 s here)
+
+    register_scenario(ToyLimit)
+    try:
+        build(path=ToyLimit.dataset_file, groups=["ToyLimit"], durations=_fixed_duration)
+        text = dataset.describe_case(dataset.load("ToyLimit")[0])
+        assert "time limit: 9 s" in text and "the larger is kept" not in text
+        assert "ToyLimit.time_limit, the scenario's own rule, gives this limit" in text
+    finally:
+        unregister_scenario("ToyLimit")
+
+
+def test_a_plugin_with_an_unknown_colour_is_a_one_line_error(tmp_path: Path) -> None:
+    module = tmp_path / "teal_rooms.py"
+    source = (ROOT / "tests" / "envs" / "toy_scenario.py").read_text()
+    source = source.replace('"ToyRooms"', '"TealRooms"').replace('"red"', '"teal"')
+    module.write_text(source)
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.run(
+        [sys.executable, "-m", "autotamp", "eval", "--plugin", str(module)],
+        capture_output=True, text=True, timeout=300, env=env, cwd=tmp_path,
+    )  # fmt: skip
+    assert proc.returncode == 2
+    assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
+    assert "unknown colour 'teal'; the colours are" in proc.stderr
