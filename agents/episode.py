@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+import autotamp_envs
 from agents.base import Agent
 from agents.context import context_from_env
 
@@ -25,8 +26,6 @@ MAX_WAYPOINTS = 256
 
 def make_env(scenario: str, agent: Agent, **kwargs: Any) -> Any:
     """The parallel environment a method runs in: as many attempts as the method uses."""
-    import autotamp_envs
-
     kwargs.setdefault("max_attempts", agent.attempts)
     kwargs.setdefault("max_waypoints", MAX_WAYPOINTS)
     kwargs.setdefault("strict", False)  # a malformed plan is a failed attempt, not a crash

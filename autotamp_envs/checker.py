@@ -20,7 +20,10 @@ import numpy as np
 from autotamp_envs.plans import bounds_violations, speed_violations
 from autotamp_envs.scenario import Scenario, Task
 from autotamp_envs.sim import Contact
-from autotamp_envs.text import num
+from autotamp_envs.text import formula_words, num
+from planners.stl import conjuncts
+from planners.stl.robustness import robustness
+from planners.stl.states import state_sequence
 
 #: Obstacles/robots whose contacts are listed per agent before the rest are summarised.
 MAX_CONTACTS_LISTED = 5
@@ -104,10 +107,6 @@ def goal_violation(
 
 def task_failures(formula: Any, trajectories: list[np.ndarray], regions: dict) -> list[str]:
     """Each top-level part of the task that the trajectory violates, in words."""
-    from autotamp_envs.text import formula_words
-    from planners.stl import conjuncts
-    from planners.stl.robustness import robustness
-
     out = []
     for part in conjuncts(formula):
         rho = robustness(part, trajectories, regions)
@@ -141,7 +140,6 @@ def check(
     with_states: bool = True,
 ) -> Outcome:
     """Judge one executed attempt (``rejected``: agent index -> why its plan was refused)."""
-    from planners.stl.robustness import robustness
 
     inst = scenario.instances[task.instance]
     rejected = rejected or {}
@@ -161,8 +159,6 @@ def check(
     failures = [] if rho > 0 else task_failures(formula, trajectories, regions)
     states: list[Any] = []
     if with_states:
-        from planners.stl.states import state_sequence
-
         colors = {r.name: r.color for r in inst.regions}
         states = state_sequence(trajectories, regions, colors=colors)
     return Outcome(is_success(rho, violations), rho, violations, failures, trajectories, states)

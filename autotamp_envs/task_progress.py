@@ -28,6 +28,8 @@ from typing import Any
 
 import numpy as np
 
+from planners.stl import formula as F
+
 #: Features per robot and region.
 REGION_FEATURES = ("inside", "visited", "since_first", "since_last", "stay")
 #: Obligation slots in the observation (formulas with more keep the first ones).
@@ -47,7 +49,6 @@ class Obligation:
 
 
 def _propositional(node: Any) -> bool:
-    from planners.stl import formula as F
 
     if isinstance(node, (F.Enter, F.NotEnter)):
         return True
@@ -60,7 +61,6 @@ def _propositional(node: Any) -> bool:
 
 def obligations(formula: Any, horizon: float) -> list[Obligation]:
     """The response deadlines among the top-level parts of ``formula``."""
-    from planners.stl import formula as F
 
     out: list[Obligation] = []
     stack = [formula]
@@ -90,7 +90,6 @@ def holds(node: Any, inside: np.ndarray, names: Mapping[str, int], agent: int | 
     ``agent`` binds bare predicates (``each_agent``); unbound, ``enter(R)`` is
     "some robot in R" as in the robustness semantics.
     """
-    from planners.stl import formula as F
 
     if isinstance(node, (F.Enter, F.NotEnter)):
         who = node.agent if node.agent is not None else agent

@@ -12,6 +12,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from autotamp_envs.scenario import Scenario, Task
+from planners.stl import formula as F
 from planners.stl.formula import format_number
 
 #: The characters the text may contain (Gymnasium's ``Text`` space charset).
@@ -152,7 +153,6 @@ def _window(interval: Any) -> str:
 
 def formula_words(f: Any) -> str:
     """A formula as an English phrase, e.g. ``eventually, some robot is in Kitchen``."""
-    from planners.stl import formula as F
 
     def who(agent: int | None) -> str:
         return "some robot is" if agent is None else f"agent_{agent} is"

@@ -12,7 +12,12 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from agents.llm.anthropic_client import AnthropicClient  # the SDK loads on first use only
+from agents.llm.cache import CachedClient
 from agents.llm.client import LLMClient
+from agents.llm.external import FilesClient, HumanClient
+from agents.llm.openai_client import OpenAICompatibleClient
+from agents.llm.scripted import ScriptedClient
 
 SPEC_FORMS = (
     "anthropic:MODEL, openai:URL#MODEL, replay:DIR[#MODEL], scripted:FILE, "
@@ -39,8 +44,6 @@ def make_client(
     else:
         client = _from_string(spec, {} if max_retries is None else {"max_retries": max_retries})
     if cache_dir is not None and not _is_replay(client):
-        from agents.llm.cache import CachedClient
-
         client = CachedClient(client, cache_dir)
     return client
 
@@ -51,32 +54,22 @@ def _is_replay(client: object) -> bool:
 
 def _from_string(spec: str, network: dict) -> LLMClient:
     if is_interactive(spec):
-        from agents.llm.external import HumanClient
-
         name = spec.partition("#")[2]
         return HumanClient(model=name) if name else HumanClient()
     kind, sep, rest = spec.partition(":")
     if not sep or not rest:
         raise ValueError(f"malformed LLM spec {spec!r}; expected one of: {SPEC_FORMS}")
     if kind == "anthropic":
-        from agents.llm.anthropic_client import AnthropicClient
-
         return AnthropicClient(rest, **network)
     if kind == "openai":
         url, hash_, model = rest.rpartition("#")
         if not hash_ or not url or not model:
             raise ValueError(f"malformed LLM spec {spec!r}; expected openai:URL#MODEL")
-        from agents.llm.openai_client import OpenAICompatibleClient
-
         return OpenAICompatibleClient(url, model, **network)
     if kind == "replay":
         directory, _, model = rest.partition("#")
-        from agents.llm.cache import CachedClient
-
         return CachedClient(None, directory, mode="replay", model=model or None)
     if kind == "scripted":
-        from agents.llm.scripted import ScriptedClient
-
         path = Path(rest)
         try:
             responses = json.loads(path.read_text())
@@ -93,8 +86,6 @@ def _from_string(spec: str, network: dict) -> LLMClient:
 
 
 def _files_client(spec: str, rest: str) -> LLMClient:
-    from agents.llm.external import FilesClient
-
     place, _, name = rest.partition("#")
     directory, query, options = place.partition("?")
     if not directory:
