@@ -8,6 +8,7 @@ module of the four packages, those inside functions and under
 from __future__ import annotations
 
 import ast
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -159,3 +160,15 @@ def test_importing_the_environments_loads_no_casadi() -> None:
         [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True
     )
     assert out.stdout.strip() == "False"
+
+
+def test_the_architecture_page_names_real_modules() -> None:
+    # Its table of where each concept lives is what a newcomer navigates by.
+    page = (ROOT / "docs" / "architecture.md").read_text(encoding="utf-8")
+    table = page.split("## Where each concept lives", 1)[1].split("\n## ", 1)[0]
+    paths = [p for p in re.findall(r"`([\w/.<>]+(?:\.py|/))`", table) if "<" not in p]
+    assert len(paths) > 30
+    missing = [p for p in paths if not (ROOT / p).exists()]
+    assert not missing, f"docs/architecture.md names what does not exist: {missing}"
+    for package in LAYERS:
+        assert f"\n {package}/" in page, f"the layer picture lacks {package}/"
