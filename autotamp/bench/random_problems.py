@@ -27,7 +27,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from planners.planning import PlanningProblem, verify
-from planners.planning.reading import conjuncts, rebuild, transform
 from planners.planning.roadmap import Roadmap
 from planners.planning.seeding import append_path
 from planners.planning.spacetime import pair_conflicts
@@ -46,7 +45,9 @@ from planners.stl.formula import (
     Not,
     Or,
     Until,
+    conjuncts,
 )
+from planners.stl.rewrite import rebuild, transform
 
 OPERATOR_CLASSES = (
     "F",

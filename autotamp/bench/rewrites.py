@@ -12,7 +12,6 @@ forbids b before the first a); it is reported as its own kind.
 
 from __future__ import annotations
 
-from planners.planning.reading import conjuncts, transform
 from planners.stl.formula import (
     And,
     EachAgent,
@@ -26,7 +25,9 @@ from planners.stl.formula import (
     NotEnter,
     Or,
     Until,
+    conjuncts,
 )
+from planners.stl.rewrite import transform
 
 
 def join(parts: list[Formula]) -> Formula:

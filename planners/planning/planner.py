@@ -38,7 +38,7 @@ from planners.planning.nlp import (
     predicted_rho_build,
 )
 from planners.planning.problem import PlanningProblem, inside_box
-from planners.planning.reading import normal_form, read_task
+from planners.planning.reading import read_task
 from planners.planning.result import PlanResult
 from planners.planning.roadmap import RoadmapTimeout
 from planners.planning.seeding import Candidate, SeedBuilder, beam_search, region_margin
@@ -51,6 +51,7 @@ from planners.planning.verify import (
     retimed,
     verify,
 )
+from planners.stl.rewrite import normal_form
 from planners.stl.robustness import smooth_error_bound
 
 

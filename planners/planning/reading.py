@@ -14,7 +14,7 @@ wrong guess costs search time, never a wrong answer.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 from planners.stl.formula import (
@@ -33,6 +33,7 @@ from planners.stl.formula import (
     chain_operands,
     conjuncts,
 )
+from planners.stl.rewrite import transform, without_agents
 
 EACH = -1
 """Agent marker: a bare predicate inside ``each_agent`` (bound to every agent in turn)."""
@@ -271,89 +272,13 @@ def _recurrence(temporal: tuple) -> tuple[float, float, int] | None:
     return first, period, repeats
 
 
-def normal_form(formula: Formula, horizon: float) -> Formula:
-    """The formula with negations pushed down to the atoms (``!G !a`` as ``F a``,
-    ``!(a | b)`` as ``!a & !b``, ``!(a -> b)`` as ``a & !b``) and a top-level
-    ``F[0,T]`` with T at least the horizon as ``F``.
-
-    Both keep the exact robustness of every plan within the horizon (min and max
-    swap under negation; a window reaching past the plan is clipped at its end), so
-    the search may read and score this form while plans are still verified against
-    the formula as given; it reads visits and windows the way the references write
-    them.
-    """
-
-    def push(node: Formula, negated: bool) -> Formula:
-        if isinstance(node, Not):
-            return push(node.arg, not negated)
-        if isinstance(node, (Enter, NotEnter)):
-            return Not(node) if negated else node
-        if isinstance(node, (And, Or)):
-            kind = type(node) if not negated else (Or if isinstance(node, And) else And)
-            return kind(push(node.left, negated), push(node.right, negated))
-        if isinstance(node, Implies):
-            if negated:
-                return And(push(node.left, False), push(node.right, True))
-            return Implies(push(node.left, False), push(node.right, False))
-        if isinstance(node, (Finally, Globally)):
-            dual = Globally if isinstance(node, Finally) else Finally
-            return (dual if negated else type(node))(push(node.arg, negated), node.interval)
-        kids = [push(c, False) for c in node.children()]
-        out = rebuild(node, kids) if kids else node
-        return Not(out) if negated else out
-
-    def top(part: Formula) -> Formula:
-        if (
-            isinstance(part, Finally)
-            and part.interval.start == 0.0
-            and part.interval.end >= horizon
-        ):
-            return Finally(part.arg)
-        return part
-
-    parts = [top(push(c, False)) for c in conjuncts(formula)]
-    out = parts[0]
-    for part in parts[1:]:
-        out = And(out, part)
-    return out
-
-
-def rebuild(node: Formula, kids: list[Formula]) -> Formula:
-    """``node`` with its children replaced by ``kids`` (same operator and interval)."""
-    if isinstance(node, Until):
-        return Until(kids[0], kids[1], node.interval)
-    if isinstance(node, (Finally, Globally)):
-        return type(node)(kids[0], node.interval)
-    if isinstance(node, (Not, EachAgent)):
-        return type(node)(kids[0])
-    if kids:
-        return type(node)(kids[0], kids[1])  # type: ignore[call-arg]
-    return node
-
-
-def transform(formula: Formula, fn: Callable[[Formula], Formula | None]) -> Formula:
-    """Bottom-up rewrite: ``fn`` sees each node with its children already rewritten and
-    returns a replacement or None (keep)."""
-    kids = [transform(c, fn) for c in formula.children()]
-    node = rebuild(formula, kids) if kids else formula
-    out = fn(node)
-    return node if out is None else out
-
-
-def _without_agents(formula: Formula) -> Formula:
-    """``formula`` with every atom's agent index dropped."""
-    return transform(
-        formula, lambda n: type(n)(n.region) if isinstance(n, (Enter, NotEnter)) else None
-    )
-
-
 def _agent_symmetric(node: Or) -> Formula | None:
     """The common shape of a disjunction whose disjuncts differ only in agent indices
     (each naming robots), read with bare atoms; None for any other disjunction."""
     parts = [p for p, _count in chain_operands(node)]
     if not all(p.agents() for p in parts):
         return None
-    shapes = {_without_agents(p) for p in parts}
+    shapes = {without_agents(p) for p in parts}
     if len(shapes) != 1:
         return None
     common = shapes.pop()

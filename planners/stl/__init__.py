@@ -44,6 +44,7 @@ from planners.stl.parser import (
     parse_preorder,
 )
 from planners.stl.printer import to_infix, to_preorder
+from planners.stl.rewrite import normal_form, rebuild, transform, without_agents
 from planners.stl.robustness import (
     DEFAULT_SHARPNESS,
     robustness,
@@ -88,8 +89,10 @@ __all__ = [
     "check_syntax",
     "conjuncts",
     "format_number",
+    "normal_form",
     "parse",
     "parse_preorder",
+    "rebuild",
     "robustness",
     "robustness_of_parts",
     "robustness_signal",
@@ -100,6 +103,8 @@ __all__ = [
     "substitute",
     "to_infix",
     "to_preorder",
+    "transform",
+    "without_agents",
 ]
 
 

@@ -21,9 +21,9 @@ from autotamp.bench.rewrites import EQUIVALENT, STRONGER, rewrites
 from autotamp_envs import dataset
 from autotamp_envs.scenarios.houseworld import TASK_FORMULAS
 from planners.planning import PlanningProblem, STLPlanner, verify
-from planners.planning.reading import normal_form, read_task
+from planners.planning.reading import read_task
 from planners.planning.verify import dense_trajectories
-from planners.stl import parse, robustness
+from planners.stl import normal_form, parse, robustness
 
 OVERCOOKED_OR = " & ".join(
     f"(F (enter(ingredient{i}, 0) & F enter(CookingRoom, 0)) | "
