@@ -111,6 +111,9 @@ def test_equivalent_rewrites_agree_with_the_reference_on_plans(number: int) -> N
     formula = parse(TASK_FORMULAS[number], regions)
     variants = rewrites(formula, horizon=200.0)
     assert variants
+    for kind, other in variants.items():
+        if kind not in STRONGER:  # the planner reads every equivalent shape alike
+            assert normal_form(other, 200.0) == normal_form(formula, 200.0), kind
     rng = np.random.default_rng(number)
     for plan in _plans(rng, regions):
         ref = robustness(formula, plan, regions) > 0

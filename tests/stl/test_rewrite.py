@@ -46,6 +46,11 @@ def _trajectories(seed: int, agents: int = 2) -> list[np.ndarray]:
     return out
 
 
+def _nf(text: str) -> Formula:
+    """The normal form of a formula in the shape it is written (conjuncts kept apart)."""
+    return normal_form(parse(text), HORIZON)
+
+
 def _negations_only_on_atoms(f: Formula) -> bool:
     """No negation above anything but an atom or a node without a negated dual in the
     language (until, equivalence, each_agent)."""
@@ -74,12 +79,52 @@ def test_normal_form_pushes_negations_to_the_atoms(f: Formula) -> None:
 
 
 def test_normal_form_examples() -> None:
-    assert normal_form(parse("!G !enter(A)"), HORIZON) == parse("F enter(A)")
-    assert normal_form(parse("!(enter(A) | enter(B))"), HORIZON) == parse("!enter(A) & !enter(B)")
-    assert normal_form(parse("!(enter(A) -> enter(B))"), HORIZON) == parse("enter(A) & !enter(B)")
+    assert normal_form(parse("!G !enter(A)"), HORIZON) == _nf("F enter(A)")
+    assert normal_form(parse("!(enter(A) | enter(B))"), HORIZON) == _nf("!enter(A) & !enter(B)")
+    assert normal_form(parse("!(enter(A) -> enter(B))"), HORIZON) == _nf("enter(A) & !enter(B)")
     # a top-level window covering the horizon is the unbounded F; a shorter one stays
-    assert normal_form(parse("F[0,10] enter(A)"), HORIZON) == parse("F enter(A)")
-    assert normal_form(parse("F[0,5] enter(A)"), HORIZON) == parse("F[0,5] enter(A)")
+    assert normal_form(parse("F[0,10] enter(A)"), HORIZON) == _nf("F enter(A)")
+    assert normal_form(parse("F[0,5] enter(A)"), HORIZON) == _nf("F[0,5] enter(A)")
+    # De Morgan, double negations, not_enter, equivalences
+    assert normal_form(parse("G !(enter(A) | enter(B)) & G not_enter(C)"), HORIZON) == _nf(
+        "G !enter(A) & G !enter(B) & G !enter(C)"
+    )
+    assert _nf("F enter(A) & G !enter(B)") == _nf("G !enter(B) & F enter(A)")  # one order
+    assert normal_form(parse("!!!enter(A)"), HORIZON) == _nf("!enter(A)")
+    assert normal_form(parse("!(enter(A) <-> F enter(B))"), HORIZON) == _nf(
+        "enter(A) & G !enter(B) | !enter(A) & F enter(B)"
+    )
+    # conjunctions under G and each_agent split into conjuncts; repeated ones kept once
+    assert normal_form(
+        parse("each_agent(G (enter(A) & F enter(B))) & F enter(C) & F enter(C)"), HORIZON
+    ) == _nf("each_agent(G enter(A)) & each_agent(G F enter(B)) & F enter(C)")
+
+
+@pytest.mark.parametrize(
+    ("text", "response"),
+    [
+        ("!enter(A) | F[0,5] enter(B)", "enter(A) -> F[0,5] enter(B)"),
+        ("F[0,5] enter(B) | !enter(A)", "enter(A) -> F[0,5] enter(B)"),
+        ("!(enter(A) & !F[0,5] enter(B))", "enter(A) -> F[0,5] enter(B)"),
+        (
+            "G (!(enter(A) | enter(C)) | F[0,5] enter(B))",
+            "G (enter(A) | enter(C) -> F[0,5] enter(B))",
+        ),
+        (
+            "G (enter(A) | enter(C) | F[0,9] enter(A))",
+            "G (!enter(A) & !enter(C) -> F[0,9] enter(A))",
+        ),
+        ("G (!(A_or_C) -> F[0,9] enter(A))", "G (!enter(A) & !enter(C) -> F[0,9] enter(A))"),
+    ],
+)
+def test_disjunctions_of_now_and_later_read_as_responses(text: str, response: str) -> None:
+    text = text.replace("A_or_C", "enter(A) | enter(C)")
+    assert normal_form(parse(text), HORIZON) == normal_form(parse(response), HORIZON)
+    assert isinstance(_inner(normal_form(parse(text), HORIZON)), Implies)
+
+
+def _inner(f: Formula) -> Formula:
+    return f.arg if isinstance(f, Globally) else f
 
 
 def test_transform_sees_rewritten_children_and_rebuild_keeps_intervals() -> None:
