@@ -259,7 +259,6 @@ class _Run:
         depth = self.opt.max_depth
         if depth is None:
             depth = len(self.reading.targets) + 3
-            depth += sum(max(t.repeats - 1, 0) for t in self.reading.targets)
         # warm start: the last solution for the same geometry, starts and goals (the
         # formula may have changed, as in the LLM methods' correction loops)
         warm_key = (

@@ -49,10 +49,12 @@ class Target:
     earliest: float = 0.0  # absolute time the visit must not end before
     deadline: float = math.inf  # absolute time by which to arrive
     last: bool = False  # no other target after it ("finally in A, and never again elsewhere")
-    # recurrence (G[a,b] F[c,d] enter(R)): the k-th visit (from 0) should not end before
-    # ``earliest + k * period``, and ``repeats`` visits cover the G window
+    # recurrence (G[a,b] F[c,d] enter(R)): the robot must be in R at some time of every
+    # window [s, s + period] for s from ``earliest`` (a + c) to ``span_end`` (b + c);
+    # ``repeats`` visits spaced 0.9 period apart would cover the span
     period: float = 0.0
     repeats: int = 0
+    span_end: float = 0.0
 
     @property
     def terminal(self) -> bool:
@@ -117,7 +119,7 @@ def read_task(formula: Formula, n_agents: int) -> TaskReading:
         dwell: float,
         lo: float,
         hi: float,
-        recurrence: tuple[float, int] = (0.0, 0),
+        recurrence: tuple[float, int, float] = (0.0, 0, 0.0),
     ) -> None:
         agents: list[int | None] = list(range(n_agents)) if agent == EACH else [agent]
         for a in agents:
@@ -126,9 +128,8 @@ def read_task(formula: Formula, n_agents: int) -> TaskReading:
             if old is None:
                 raw[key] = Target(region, a, dwell, lo, hi, False, *recurrence)
             else:
-                period, repeats = recurrence
-                if old.repeats > repeats:
-                    period, repeats = old.period, old.repeats
+                if old.repeats > recurrence[1]:
+                    recurrence = (old.period, old.repeats, old.span_end)
                 raw[key] = Target(
                     region,
                     a,
@@ -136,8 +137,7 @@ def read_task(formula: Formula, n_agents: int) -> TaskReading:
                     max(old.earliest, lo),
                     min(old.deadline, hi),
                     False,
-                    period,
-                    repeats,
+                    *recurrence,
                 )
 
     # walk: (node, polarity, bound agent marker, top-level window or None, temporal stack,
@@ -175,8 +175,8 @@ def read_task(formula: Formula, n_agents: int) -> TaskReading:
                 lo = lo + (0.0 if math.isinf(dwell) else dwell)
             recurrence = _recurrence(temporal) if pol > 0 else None
             if recurrence is not None:
-                first, period, repeats = recurrence
-                add_target(node.region, agent, 0.0, first, math.inf, (period, repeats))
+                first, period, repeats, end = recurrence
+                add_target(node.region, agent, 0.0, first, math.inf, (period, repeats, end))
                 continue
             add_target(node.region, agent, dwell, 0.0 if math.isinf(dwell) else lo, hi)
             continue
@@ -254,9 +254,10 @@ def read_task(formula: Formula, n_agents: int) -> TaskReading:
     return reading
 
 
-def _recurrence(temporal: tuple) -> tuple[float, float, int] | None:
-    """For an atom under ``G[a,b] F[c,d]`` (b, d finite, c < d): the time its first visit
-    should reach, the spacing of the visits, and how many cover the G window."""
+def _recurrence(temporal: tuple) -> tuple[float, float, int, float] | None:
+    """For an atom under ``G[a,b] F[c,d]`` (b, d finite, c < d): the span of windows it
+    must hit, ``[a + c, b + c]``, each ``d - c`` long, as (span start, window length,
+    visits spaced 0.9 windows apart that cover it, span end)."""
     if len(temporal) < 2:
         return None
     g, f = temporal[-2], temporal[-1]
@@ -266,10 +267,9 @@ def _recurrence(temporal: tuple) -> tuple[float, float, int] | None:
     c, d = f.interval.start, f.interval.end
     if math.isinf(b) or math.isinf(d) or d <= c:
         return None
-    first = a + c + 0.05 * (d - c)
-    period = 0.9 * (d - c)
-    repeats = max(1, math.ceil((b + c - first) / period) + 1)
-    return first, period, repeats
+    width = d - c
+    repeats = max(1, math.ceil((b - a) / (0.9 * width)) + 1)
+    return a + c, width, repeats, b + c
 
 
 def _agent_symmetric(node: Or) -> Formula | None:

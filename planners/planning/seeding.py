@@ -16,7 +16,7 @@ from __future__ import annotations
 import itertools
 import math
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -257,8 +257,18 @@ class SeedBuilder:
         return hold_until(plans, self.min_duration)
 
     def _visits(self, a: int, seq: tuple[int, ...]) -> list[list] | None:
-        """Greedy visit points: [target, point, blocked set of the leg to it] per visit."""
+        """Greedy visit points: [target, point, blocked set of the leg to it] per visit
+        (and, for a recurrence's visits, the time to stay until)."""
         prob = self.problem
+        if any(self.targets[ti].repeats for ti in seq):
+            out = self._schedule(a, seq)
+            if out is None or prob.goals is None:
+                return out
+            pos = out[-1][1] if out else prob.starts[a].astype(float)
+            inside = {n for n, b in self.region_boxes.items() if _inside(pos, b)}
+            visited = [v[0].region for v in out]
+            blocked = frozenset(self.reading.blocked(visited) - inside)
+            return [*out, [None, prob.goals[a].astype(float), blocked]]
         pos = prob.starts[a].astype(float)
         visited: list[str] = []
         out: list[list] = []
@@ -284,11 +294,137 @@ class SeedBuilder:
             )
         return out
 
+    def _trip(
+        self, pos: np.ndarray, ti: int, visited: list[str]
+    ) -> tuple[float, np.ndarray, frozenset[str]] | None:
+        """Seconds from ``pos`` to target ``ti``'s region, the point reached, and the
+        regions kept out of on the way; None without a path."""
+        tgt = self.targets[ti]
+        inside = {n for n, b in self.region_boxes.items() if _inside(pos, b)}
+        blocked = frozenset(self.reading.blocked(visited) - {tgt.region} - inside)
+        cost, path, _crossed = self.leg(pos, tgt.region, None, blocked)
+        if path is None:
+            return None
+        return cost / self.speed, path[-1], blocked
+
+    def _schedule(self, a: int, seq: tuple[int, ...]) -> list[list] | None:
+        """Visits of a sequence that serves recurrences (``G[a,b] F[0,w] R``).
+
+        The one-off targets keep their order; before each, the robot checks that
+        it could still reach every recurrence in time afterwards (earliest due
+        first) and otherwise serves the most urgent recurrence first. Each
+        recurrence visit makes the next one due 0.9 windows later. With no
+        one-off target left, the robot stays in each recurrence's region as long
+        as the others allow, so that several recurrences become a cyclic tour and
+        a single one a stay to the end of its span.
+        """
+        targets = self.targets
+        once = [ti for ti in seq if not targets[ti].repeats]
+        recs = list(dict.fromkeys(ti for ti in seq if targets[ti].repeats))
+        due = {r: targets[r].earliest + 0.9 * targets[r].period for r in recs}
+        pending = set(recs)
+        pos = self.problem.starts[a].astype(float)
+        t = 0.0
+        visited: list[str] = []
+        out: list[list] = []
+
+        def feasible(point: np.ndarray, when: float, regions: list[str]) -> bool:
+            q, tq = point, when
+            for r in sorted(pending, key=due.__getitem__):
+                trip = self._trip(q, r, regions)
+                if trip is None:
+                    return False
+                tq += trip[0]
+                if tq > due[r]:
+                    return False
+                q = trip[1]
+            return True
+
+        limit = len(once) + 4 * sum(targets[r].repeats for r in recs) + 8
+        for _step in range(limit):
+            if not once and not pending:
+                break
+            rest = bool(once) and not (targets[once[0]].closing and pending)
+            if rest:
+                ti = once[0]
+                tgt = targets[ti]
+                trip = self._trip(pos, ti, visited)
+                if trip is None:
+                    return None
+                dt, point, blocked = trip
+                stay = tgt.dwell if math.isfinite(tgt.dwell) else 0.0
+                arrive = t + dt
+                leave = max(arrive + stay * 1.02 + 1e-3 if stay > 0 else arrive, tgt.earliest)
+                urgent = min(pending, key=due.__getitem__) if pending else None
+                if urgent is None or feasible(point, leave, [*visited, tgt.region]):
+                    go = True
+                else:  # serve the recurrence first, unless the target fits no better then
+                    go = not self._fits_after(urgent, ti, pos, t, visited, due, feasible)
+                if go:
+                    out.append([tgt, point, blocked])
+                    pos, t = point, leave
+                    visited.append(tgt.region)
+                    once.pop(0)
+                    continue
+            if not pending:
+                break
+            r = min(pending, key=due.__getitem__)
+            tgt = targets[r]
+            trip = self._trip(pos, r, visited)
+            if trip is None:
+                return None
+            dt, point, blocked = trip
+            arrive = t + dt
+            hold = max(arrive, tgt.earliest) + 1e-3
+            if not rest:  # nothing else to do: stay as long as the other recurrences allow
+                latest = tgt.span_end + 1e-3
+                for q in pending - {r}:
+                    other = self._trip(point, q, [*visited, tgt.region])
+                    if other is not None:
+                        latest = min(latest, due[q] - other[0])
+                hold = max(hold, latest)
+            out.append([tgt, point, blocked, hold])
+            pos, t = point, hold
+            visited.append(tgt.region)
+            due[r] = hold + 0.9 * tgt.period
+            if hold >= tgt.span_end:
+                pending.discard(r)
+        return out
+
+    def _fits_after(
+        self,
+        r: int,
+        ti: int,
+        pos: np.ndarray,
+        t: float,
+        visited: list[str],
+        due: dict[int, float],
+        feasible: Callable[[np.ndarray, float, list[str]], bool],
+    ) -> bool:
+        """Whether target ``ti`` fits between the recurrences once ``r`` is served first."""
+        rec, tgt = self.targets[r], self.targets[ti]
+        first = self._trip(pos, r, visited)
+        if first is None:
+            return False
+        hold = max(t + first[0], rec.earliest) + 1e-3
+        then = [*visited, rec.region]
+        back = self._trip(first[1], ti, then)
+        if back is None:
+            return False
+        stay = tgt.dwell if math.isfinite(tgt.dwell) else 0.0
+        leave = max(hold + back[0] + stay * 1.02, tgt.earliest)
+        saved = due[r]
+        due[r] = hold + 0.9 * rec.period
+        try:
+            return feasible(back[1], leave, [*then, tgt.region])
+        finally:
+            due[r] = saved
+
     def _improve(self, a: int, visits: list[list], sweeps: int = 2) -> None:
         """Coordinate descent on the visit points (each between its neighbours)."""
         start = self.problem.starts[a].astype(float)
         for _ in range(sweeps):
-            for k, (tgt, point, blocked) in enumerate(visits):
+            for k, (tgt, point, blocked, *_hold) in enumerate(visits):
                 if tgt is None or (tgt.terminal and self.problem.n_agents > 1):
                     continue
                 prev = start if k == 0 else visits[k - 1][1]
@@ -325,8 +461,7 @@ class SeedBuilder:
         pos = self.problem.starts[a].astype(float)
         t = 0.0
         rows = [(pos[0], pos[1], 0.0)]
-        seen: dict[Target, int] = {}
-        for tgt, point, blocked in visits:
+        for tgt, point, blocked, *hold in visits:
             _cost, path, crossed = self.leg(pos, None, point, blocked)
             if path is None:
                 return None
@@ -336,12 +471,10 @@ class SeedBuilder:
             if tgt is None:
                 continue
             stay = tgt.dwell if math.isfinite(tgt.dwell) else 0.0
-            earliest = tgt.earliest
-            if tgt.repeats:  # the k-th visit of a recurrence waits for its turn
-                k = seen.get(tgt, 0)
-                seen[tgt] = k + 1
-                earliest += k * tgt.period
-            until = max(t + stay * 1.02 + 1e-3 if stay > 0 else t, earliest + 1e-3)
+            if hold:  # a recurrence's visit, scheduled by _schedule
+                until = hold[0]
+            else:
+                until = max(t + stay * 1.02 + 1e-3 if stay > 0 else t, tgt.earliest + 1e-3)
             if until > t:
                 rows.append((pos[0], pos[1], until))
                 t = until
@@ -577,11 +710,14 @@ def _expansions(
     for ti, tgt in enumerate(targets):
         if (only is not None and ti != only) or ti == exclude:
             continue
-        if counts.get(ti, 0) >= (1 if tgt.closing else max(cap, tgt.repeats)):
+        if counts.get(ti, 0) >= (1 if tgt.closing or tgt.repeats else cap):
             continue
         agents = range(n) if tgt.agent is None else [tgt.agent]
         for a in agents:
             seq = state[a]
+            if tgt.repeats:  # a recurrence joins a sequence once; _schedule spaces its visits
+                yield tuple((*s, ti) if i == a else s for i, s in enumerate(state))
+                continue
             if tgt.closing:
                 if any(targets[x].closing for x in seq):
                     continue
@@ -591,7 +727,7 @@ def _expansions(
                     continue
                 new = (*seq[:-1], ti, seq[-1])
             else:
-                if seq and seq[-1] == ti and tgt.repeats < 2:
+                if seq and seq[-1] == ti:
                     continue
                 new = (*seq, ti)
             yield tuple(new if i == a else s for i, s in enumerate(state))

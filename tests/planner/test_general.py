@@ -154,8 +154,10 @@ def test_agent_symmetric_disjunction_reads_as_some_robot_then_that_robot() -> No
 
 def test_recurrence_reads_as_spaced_repeated_visits() -> None:
     (t,) = read_task(parse("G[0,30] F[0,10] enter(k)"), 1).targets
-    assert t.region == "k" and t.repeats >= 4 and 0 < t.period < 10
-    assert t.earliest + (t.repeats - 1) * t.period >= 30  # the last visit reaches b + c
+    assert t.region == "k" and (t.earliest, t.period, t.span_end) == (0, 10, 30)
+    assert (t.repeats - 1) * 0.9 * t.period >= 30  # spaced visits cover the span
+    (u,) = read_task(parse("G[2,20] F[1,4] enter(k)"), 1).targets
+    assert (u.earliest, u.period, u.span_end) == (3, 3, 21)
 
 
 def test_periodic_visits_of_two_regions_are_planned() -> None:
