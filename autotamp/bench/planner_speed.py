@@ -218,11 +218,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument(
         "--source",
-        choices=("auto", "dataset", "reference", "random", "rewrites"),
+        choices=("auto", "dataset", "reference", "random", "rewrites", "recurrences"),
         default="auto",
         help="dataset cases (auto: when the dataset exists), reference problems, random "
-        "satisfiable problems (--cases of them) or rewrites of the dataset's reference "
-        "formulas (on --cases distinct problems per scenario) [auto]",
+        "satisfiable problems (--cases of them), rewrites of the dataset's reference "
+        "formulas (on --cases distinct problems per scenario) or recurring visits mixed "
+        "with other goals (--cases problems, judged by rtamt where installed) [auto]",
     )
     parser.add_argument(
         "--formula",
@@ -245,9 +246,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.cases < 0 or (args.cases == 0 and args.source == "reference"):
         parser.error("--cases must be at least 1 (0 = all dataset cases)")
     names = args.scenario or list(scenario_names())
-    if args.source in ("random", "rewrites"):
-        run = run_random if args.source == "random" else run_rewrites
-        return _report(run(args, names), args)
+    runs = {"random": run_random, "rewrites": run_rewrites, "recurrences": run_recurrences}
+    if args.source in runs:
+        return _report(runs[args.source](args, names), args)
     rows: list[dict[str, Any]] = []
     t0 = time.perf_counter()
     for name in names:
@@ -386,6 +387,44 @@ def run_random(args: argparse.Namespace, names: list[str]) -> tuple[list[dict], 
     for r in rows:
         r["map"] = r["world"].split("/")[0]
     tables = {key: grouped(rows, key) for key in ("op_class", "depth", "robots", "map")}
+    tables["all"] = grouped([{**r, "all": "all"} for r in rows], "all")
+    return rows, tables
+
+
+def run_recurrences(args: argparse.Namespace, names: list[str]) -> tuple[list[dict], dict]:
+    """``--cases`` (default 60 when 5 is left) problems with recurring visits, solved; a
+    plan counts as solved when the planner verified it and rtamt (where installed) agrees."""
+    from autotamp.bench.recurring_problems import generate, rtamt_robustness
+    from planners.planning import STLPlanner
+
+    count = 60 if args.cases in (0, 5) else args.cases
+    rows = []
+    for k, g in enumerate(generate(count, args.seed)):
+        t0 = time.perf_counter()
+        result = STLPlanner(seed=args.seed, timeout=args.timeout).solve(g.problem)
+        wall = time.perf_counter() - t0
+        judged = rtamt_robustness(g.problem, result.waypoints) if result.waypoints else False
+        row = {
+            "index": k,
+            "world": g.world,
+            "map": g.world.split("/")[0],
+            "shape": g.shape,
+            "goals": "+".join(g.goals) or "-",
+            "robots": g.problem.n_agents,
+            "formula": str(g.problem.formula),
+            "status": result.status,
+            "verified": result.solved,
+            "rtamt": judged,
+            "solved": result.solved and judged is not False,
+            "robustness": result.robustness,
+            "solve_time": wall,
+            "over_contract": wall > contract(args.timeout),
+            "mechanism": result.mechanism,
+            "message": result.message,
+        }
+        rows.append(row)
+        _progress(row, args.quiet, "shape", "robots", "map")
+    tables = {key: grouped(rows, key) for key in ("shape", "robots", "map")}
     tables["all"] = grouped([{**r, "all": "all"} for r in rows], "all")
     return rows, tables
 
