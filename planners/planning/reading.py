@@ -32,6 +32,7 @@ from planners.stl.formula import (
     Until,
     chain_operands,
     conjuncts,
+    postorder,
 )
 from planners.stl.rewrite import transform, without_agents
 
@@ -366,8 +367,7 @@ def formula_span(formula: Formula) -> float:
     robots still until this time instead (capped at the horizon).
     """
     memo: dict[int, float] = {}
-    order = list(formula.walk())
-    for node in reversed(order):
+    for node in postorder(formula):  # children first, shared subtrees once
         kids = node.children()
         inner = max((memo[id(c)] for c in kids), default=0.0)
         interval = getattr(node, "interval", None)

@@ -231,3 +231,15 @@ def test_retimed_slows_every_robot_alike() -> None:
         assert np.allclose(np.interp(t_old, old[:, 2], old[:, 1]), new[:, 1])
     assert slow[0][-1, 2] == pytest.approx(5.0 / 0.999)  # 5 m at just under vmax
     assert retimed([calm], vmax=1.0) is None  # nothing too fast: nothing to do
+
+
+def test_formula_span_counts_shared_subtrees_once_in_any_order() -> None:
+    from planners.planning.reading import formula_span
+    from planners.stl import And, Enter, Finally, Globally, Interval
+
+    atom = Enter("A")  # one object under several parents, met first at the top
+    inner = And(
+        Finally(atom, Interval(0, 3)), Globally(Finally(atom, Interval(0, 2)), Interval(0, 5))
+    )
+    assert formula_span(inner) == 7.0
+    assert formula_span(And(atom, inner)) == 7.0
