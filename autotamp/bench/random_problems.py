@@ -28,7 +28,6 @@ import numpy as np
 
 import autotamp_envs
 from planners.planning import PlanningProblem, verify
-from planners.planning.reading import conjuncts, rebuild, transform
 from planners.planning.roadmap import Roadmap
 from planners.planning.seeding import append_path
 from planners.planning.spacetime import pair_conflicts
@@ -47,7 +46,9 @@ from planners.stl.formula import (
     Not,
     Or,
     Until,
+    conjuncts,
 )
+from planners.stl.rewrite import rebuild, transform
 
 OPERATOR_CLASSES = (
     "F",

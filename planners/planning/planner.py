@@ -38,7 +38,7 @@ from planners.planning.nlp import (
     predicted_rho_build,
 )
 from planners.planning.problem import PlanningProblem, inside_box
-from planners.planning.reading import normal_form, read_task
+from planners.planning.reading import read_task
 from planners.planning.result import PlanResult
 from planners.planning.roadmap import RoadmapTimeout
 from planners.planning.seeding import Candidate, SeedBuilder, beam_search, region_margin
@@ -51,6 +51,7 @@ from planners.planning.verify import (
     retimed,
     verify,
 )
+from planners.stl.rewrite import normal_form
 from planners.stl.robustness import smooth_error_bound
 
 
@@ -258,7 +259,6 @@ class _Run:
         depth = self.opt.max_depth
         if depth is None:
             depth = len(self.reading.targets) + 3
-            depth += sum(max(t.repeats - 1, 0) for t in self.reading.targets)
         # warm start: the last solution for the same geometry, starts and goals (the
         # formula may have changed, as in the LLM methods' correction loops)
         warm_key = (

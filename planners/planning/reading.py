@@ -14,7 +14,7 @@ wrong guess costs search time, never a wrong answer.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 from planners.stl.formula import (
@@ -32,7 +32,9 @@ from planners.stl.formula import (
     Until,
     chain_operands,
     conjuncts,
+    postorder,
 )
+from planners.stl.rewrite import transform, without_agents
 
 EACH = -1
 """Agent marker: a bare predicate inside ``each_agent`` (bound to every agent in turn)."""
@@ -48,10 +50,12 @@ class Target:
     earliest: float = 0.0  # absolute time the visit must not end before
     deadline: float = math.inf  # absolute time by which to arrive
     last: bool = False  # no other target after it ("finally in A, and never again elsewhere")
-    # recurrence (G[a,b] F[c,d] enter(R)): the k-th visit (from 0) should not end before
-    # ``earliest + k * period``, and ``repeats`` visits cover the G window
+    # recurrence (G[a,b] F[c,d] enter(R)): the robot must be in R at some time of every
+    # window [s, s + period] for s from ``earliest`` (a + c) to ``span_end`` (b + c);
+    # ``repeats`` visits spaced 0.9 period apart would cover the span
     period: float = 0.0
     repeats: int = 0
+    span_end: float = 0.0
 
     @property
     def terminal(self) -> bool:
@@ -116,7 +120,7 @@ def read_task(formula: Formula, n_agents: int) -> TaskReading:
         dwell: float,
         lo: float,
         hi: float,
-        recurrence: tuple[float, int] = (0.0, 0),
+        recurrence: tuple[float, int, float] = (0.0, 0, 0.0),
     ) -> None:
         agents: list[int | None] = list(range(n_agents)) if agent == EACH else [agent]
         for a in agents:
@@ -125,9 +129,8 @@ def read_task(formula: Formula, n_agents: int) -> TaskReading:
             if old is None:
                 raw[key] = Target(region, a, dwell, lo, hi, False, *recurrence)
             else:
-                period, repeats = recurrence
-                if old.repeats > repeats:
-                    period, repeats = old.period, old.repeats
+                if old.repeats > recurrence[1]:
+                    recurrence = (old.period, old.repeats, old.span_end)
                 raw[key] = Target(
                     region,
                     a,
@@ -135,8 +138,7 @@ def read_task(formula: Formula, n_agents: int) -> TaskReading:
                     max(old.earliest, lo),
                     min(old.deadline, hi),
                     False,
-                    period,
-                    repeats,
+                    *recurrence,
                 )
 
     # walk: (node, polarity, bound agent marker, top-level window or None, temporal stack,
@@ -174,8 +176,8 @@ def read_task(formula: Formula, n_agents: int) -> TaskReading:
                 lo = lo + (0.0 if math.isinf(dwell) else dwell)
             recurrence = _recurrence(temporal) if pol > 0 else None
             if recurrence is not None:
-                first, period, repeats = recurrence
-                add_target(node.region, agent, 0.0, first, math.inf, (period, repeats))
+                first, period, repeats, end = recurrence
+                add_target(node.region, agent, 0.0, first, math.inf, (period, repeats, end))
                 continue
             add_target(node.region, agent, dwell, 0.0 if math.isinf(dwell) else lo, hi)
             continue
@@ -253,9 +255,10 @@ def read_task(formula: Formula, n_agents: int) -> TaskReading:
     return reading
 
 
-def _recurrence(temporal: tuple) -> tuple[float, float, int] | None:
-    """For an atom under ``G[a,b] F[c,d]`` (b, d finite, c < d): the time its first visit
-    should reach, the spacing of the visits, and how many cover the G window."""
+def _recurrence(temporal: tuple) -> tuple[float, float, int, float] | None:
+    """For an atom under ``G[a,b] F[c,d]`` (b, d finite, c < d): the span of windows it
+    must hit, ``[a + c, b + c]``, each ``d - c`` long, as (span start, window length,
+    visits spaced 0.9 windows apart that cover it, span end)."""
     if len(temporal) < 2:
         return None
     g, f = temporal[-2], temporal[-1]
@@ -265,86 +268,9 @@ def _recurrence(temporal: tuple) -> tuple[float, float, int] | None:
     c, d = f.interval.start, f.interval.end
     if math.isinf(b) or math.isinf(d) or d <= c:
         return None
-    first = a + c + 0.05 * (d - c)
-    period = 0.9 * (d - c)
-    repeats = max(1, math.ceil((b + c - first) / period) + 1)
-    return first, period, repeats
-
-
-def normal_form(formula: Formula, horizon: float) -> Formula:
-    """The formula with negations pushed down to the atoms (``!G !a`` as ``F a``,
-    ``!(a | b)`` as ``!a & !b``, ``!(a -> b)`` as ``a & !b``) and a top-level
-    ``F[0,T]`` with T at least the horizon as ``F``.
-
-    Both keep the exact robustness of every plan within the horizon (min and max
-    swap under negation; a window reaching past the plan is clipped at its end), so
-    the search may read and score this form while plans are still verified against
-    the formula as given; it reads visits and windows the way the references write
-    them.
-    """
-
-    def push(node: Formula, negated: bool) -> Formula:
-        if isinstance(node, Not):
-            return push(node.arg, not negated)
-        if isinstance(node, (Enter, NotEnter)):
-            return Not(node) if negated else node
-        if isinstance(node, (And, Or)):
-            kind = type(node) if not negated else (Or if isinstance(node, And) else And)
-            return kind(push(node.left, negated), push(node.right, negated))
-        if isinstance(node, Implies):
-            if negated:
-                return And(push(node.left, False), push(node.right, True))
-            return Implies(push(node.left, False), push(node.right, False))
-        if isinstance(node, (Finally, Globally)):
-            dual = Globally if isinstance(node, Finally) else Finally
-            return (dual if negated else type(node))(push(node.arg, negated), node.interval)
-        kids = [push(c, False) for c in node.children()]
-        out = rebuild(node, kids) if kids else node
-        return Not(out) if negated else out
-
-    def top(part: Formula) -> Formula:
-        if (
-            isinstance(part, Finally)
-            and part.interval.start == 0.0
-            and part.interval.end >= horizon
-        ):
-            return Finally(part.arg)
-        return part
-
-    parts = [top(push(c, False)) for c in conjuncts(formula)]
-    out = parts[0]
-    for part in parts[1:]:
-        out = And(out, part)
-    return out
-
-
-def rebuild(node: Formula, kids: list[Formula]) -> Formula:
-    """``node`` with its children replaced by ``kids`` (same operator and interval)."""
-    if isinstance(node, Until):
-        return Until(kids[0], kids[1], node.interval)
-    if isinstance(node, (Finally, Globally)):
-        return type(node)(kids[0], node.interval)
-    if isinstance(node, (Not, EachAgent)):
-        return type(node)(kids[0])
-    if kids:
-        return type(node)(kids[0], kids[1])  # type: ignore[call-arg]
-    return node
-
-
-def transform(formula: Formula, fn: Callable[[Formula], Formula | None]) -> Formula:
-    """Bottom-up rewrite: ``fn`` sees each node with its children already rewritten and
-    returns a replacement or None (keep)."""
-    kids = [transform(c, fn) for c in formula.children()]
-    node = rebuild(formula, kids) if kids else formula
-    out = fn(node)
-    return node if out is None else out
-
-
-def _without_agents(formula: Formula) -> Formula:
-    """``formula`` with every atom's agent index dropped."""
-    return transform(
-        formula, lambda n: type(n)(n.region) if isinstance(n, (Enter, NotEnter)) else None
-    )
+    width = d - c
+    repeats = max(1, math.ceil((b - a) / (0.9 * width)) + 1)
+    return a + c, width, repeats, b + c
 
 
 def _agent_symmetric(node: Or) -> Formula | None:
@@ -353,7 +279,7 @@ def _agent_symmetric(node: Or) -> Formula | None:
     parts = [p for p, _count in chain_operands(node)]
     if not all(p.agents() for p in parts):
         return None
-    shapes = {_without_agents(p) for p in parts}
+    shapes = {without_agents(p) for p in parts}
     if len(shapes) != 1:
         return None
     common = shapes.pop()
@@ -441,8 +367,7 @@ def formula_span(formula: Formula) -> float:
     robots still until this time instead (capped at the horizon).
     """
     memo: dict[int, float] = {}
-    order = list(formula.walk())
-    for node in reversed(order):
+    for node in postorder(formula):  # children first, shared subtrees once
         kids = node.children()
         inner = max((memo[id(c)] for c in kids), default=0.0)
         interval = getattr(node, "interval", None)
