@@ -53,6 +53,10 @@ from planners.planning.verify import (
 )
 from planners.stl.robustness import smooth_error_bound
 
+SPARE_SEEDS = 3
+"""With several robots, satisfying seeds whose robots stay in conflict may be tried up to
+this many times ``max_seeds`` in all before the NLP takes over."""
+
 
 @dataclass
 class PlannerOptions:
@@ -294,17 +298,25 @@ class _Run:
                 deadline=self.deadline,
             )
             share = (k + 1) / len(self.opt.visit_depths)
-            for cand in beam_search(
-                builder,
-                width=self.opt.beam_width,
-                max_depth=depth,
-                deadline=self.t0 + 0.5 * share * self.planner.timeout,
-                max_solutions=self.opt.max_seeds,
-                branching=self.opt.branching,
+            # seeds whose robots the space-time search cannot get past each other do not
+            # count towards max_seeds (up to SPARE_SEEDS times as many): another split
+            # of the targets may let them through
+            jammed = 0
+            for offered, cand in enumerate(
+                beam_search(
+                    builder,
+                    width=self.opt.beam_width,
+                    max_depth=depth,
+                    deadline=self.t0 + 0.5 * share * self.planner.timeout,
+                    max_solutions=self.opt.max_seeds * (1 + SPARE_SEEDS * (p.n_agents > 1)),
+                    branching=self.opt.branching,
+                ),
+                start=1,
             ):
                 plans, source = cand.waypoints, "search"
                 if p.n_agents > 1:
-                    plans, source = self.deconflict(builder, cand)
+                    plans, source, stuck = self.deconflict(builder, cand)
+                    jammed += stuck
                 if k:
                     source += "(shallow)"
                 self.stats["seeds"].append(
@@ -317,7 +329,7 @@ class _Run:
                     if out is not None:
                         return done(out)
                 pending.append((plans, source))
-                if self.left() <= 0:
+                if self.left() <= 0 or offered - jammed >= self.opt.max_seeds:
                     break
             evaluations += builder.evaluations
             self.stats["search_evaluations"] = evaluations
@@ -564,7 +576,11 @@ class _Run:
             out.append(q)
         return out
 
-    def deconflict(self, builder: SeedBuilder, cand: Candidate) -> tuple[list[np.ndarray], str]:
+    def deconflict(
+        self, builder: SeedBuilder, cand: Candidate
+    ) -> tuple[list[np.ndarray], str, bool]:
+        """The candidate's plans with robot conflicts resolved, their mechanism, and
+        whether the conflicts remained (no priority order got the robots past each other)."""
         from planners.planning.spacetime import resolve_conflicts
 
         plans = resolve_conflicts(
@@ -577,10 +593,10 @@ class _Run:
             deadline=self.deadline,
         )
         if plans is None:
-            return cand.waypoints, "search"
+            return cand.waypoints, "search", True
         if plans is cand.waypoints:
-            return plans, "search"
-        return plans, "search+prioritized"
+            return plans, "search", False
+        return plans, "search+prioritized", False
 
     def infeasible(self) -> str:
         p = self.problem

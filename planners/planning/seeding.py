@@ -24,7 +24,7 @@ import numpy as np
 from planners.planning.geometry import interpolate, segments_hit_boxes, shrink_box
 from planners.planning.problem import PlanningProblem
 from planners.planning.reading import Target, TaskReading
-from planners.planning.roadmap import Roadmap
+from planners.planning.roadmap import Roadmap, make_roadmap
 from planners.planning.verify import hold_until, required_duration
 from planners.stl.formula import EachAgent, Finally, Formula
 from planners.stl.robustness import robustness_of_parts
@@ -48,6 +48,9 @@ class Candidate:
     # responses, which a longer sequence may or may not mend
     hard: int = 0
     sequence: State | None = None  # the visits the plan makes, where more than ``state``
+    # robot-robot time in conflict (seconds, summed over pairs closer than two radii plus
+    # the margin) of the plans as built, each robot on its own: ranks satisfying seeds
+    conflicts: float = 0.0
 
     @property
     def visits(self) -> State:
@@ -130,7 +133,7 @@ class SeedBuilder:
                 for name in sorted(blocked)
             ]
             boxes = np.vstack([self.hard, *extra]) if extra else self.hard
-            rm = Roadmap(boxes, self.workspace, self.problem.scale, self.deadline)
+            rm = make_roadmap(boxes, self.workspace, self.problem.scale, self.deadline)
             self._roadmaps[blocked] = rm
         return rm
 
@@ -422,7 +425,27 @@ class SeedBuilder:
         if over > 0:
             violation -= over * self.problem.vmax
             rho = min(rho, -over * self.problem.vmax)
-        return Candidate(state, plans, rho, violation, duration, source, late=over > 0, hard=hard)
+        cand = Candidate(state, plans, rho, violation, duration, source, late=over > 0, hard=hard)
+        if prob.n_agents > 1:
+            cand.conflicts = conflict_time(traj, self.clearance + prob.radius)
+        return cand
+
+
+def conflict_time(traj: list[np.ndarray], distance: float) -> float:
+    """Seconds, summed over robot pairs, during which two robots sampled on one time grid
+    (rows ``x, y, t``) are closer than ``distance``: how much the prioritised search will
+    have to resolve (zero for plans that never meet)."""
+    if len(traj) < 2 or traj[0].shape[0] < 2:
+        return 0.0
+    times = traj[0][:, 2]
+    dt = np.diff(times)
+    pos = np.stack([w[:, :2] for w in traj])  # (robots, samples, 2)
+    total = 0.0
+    for i in range(len(traj) - 1):
+        gap = np.linalg.norm(pos[i + 1 :] - pos[i][None], axis=2)  # (others, samples)
+        close = gap < distance
+        total += float(np.sum((close[:, 1:] | close[:, :-1]) * dt[None, :]))
+    return total
 
 
 def _eventual(formula: Formula) -> bool:
@@ -522,6 +545,9 @@ def beam_search(
             fresh.sort(key=lambda c: builder.append_cost(cand, c))
             bridged.sort(key=lambda c: builder.append_cost(cand, c))
             fresh = fresh[:branching] + list(dict.fromkeys(bridged))[: max(1, branching // 2)]
+            # several robots: a parent's satisfying children are offered fewest robot
+            # conflicts first (a split whose robots never meet before one that needs turns)
+            held: list[Candidate] = []
             for child_state in fresh:
                 seen.add(child_state)
                 child = builder.evaluate(child_state, "search")
@@ -530,13 +556,22 @@ def beam_search(
                 if best is None or child.key < best.key:
                     best = child
                 if child.robustness > 0:
-                    found += 1
-                    yield child
-                    if found >= max_solutions:
-                        return
+                    if n > 1:
+                        held.append(child)
+                    else:
+                        found += 1
+                        yield child
+                        if found >= max_solutions:
+                            return
                 children.append(child)
                 if time.perf_counter() > deadline:
                     break
+            held.sort(key=lambda c: (c.crossings, c.conflicts, c.duration))
+            for child in held:
+                found += 1
+                yield child
+                if found >= max_solutions:
+                    return
         # half the beam by the total violation, half by ordering: either alone loses
         # tasks the other solves (responses G (a -> F b) look bad until b is appended;
         # hub orders look good too early by the total)
