@@ -241,7 +241,15 @@ def main(argv: list[str] | None = None) -> int:
         "--polish", action="store_true", help="run the NLP on every seed (planner polish=True)"
     )
     parser.add_argument("--quiet", action="store_true", help="no per-problem lines")
+    parser.add_argument(
+        "--scale",
+        action="store_true",
+        help="the scale curves instead: planner time against map size, robots and task "
+        "length on generated mazes and depots (--cases seeds per point, default 2)",
+    )
     args = parser.parse_args(argv)
+    if args.scale:
+        return _report(run_scale(args, []), args)
     if args.cases < 0 or (args.cases == 0 and args.source == "reference"):
         parser.error("--cases must be at least 1 (0 = all dataset cases)")
     names = args.scenario or list(scenario_names())
@@ -298,12 +306,14 @@ def contract(timeout: float) -> float:
     return timeout + max(1.0, 0.1 * timeout)
 
 
-def solve_row(problem: Any, timeout: float, seed: int, **labels: Any) -> dict[str, Any]:
+def solve_row(
+    problem: Any, timeout: float, seed: int, options: dict | None = None, **labels: Any
+) -> dict[str, Any]:
     """Solve one problem; a JSON-able row with ``labels``, the outcome and the timing."""
     from planners.planning import STLPlanner
 
     t0 = time.perf_counter()
-    result = STLPlanner(seed=seed, timeout=timeout).solve(problem)
+    result = STLPlanner(seed=seed, timeout=timeout, **(options or {})).solve(problem)
     wall = time.perf_counter() - t0
     return {
         **labels,
@@ -413,6 +423,41 @@ def run_rewrites(args: argparse.Namespace, names: list[str]) -> tuple[list[dict]
                 rows.append(row)
                 _progress(row, args.quiet, "scenario", "kind")
     tables = {key: grouped(rows, key) for key in ("kind", "scenario")}
+    return rows, tables
+
+
+def run_scale(args: argparse.Namespace, names: list[str]) -> tuple[list[dict], dict]:
+    """The scale curves (``autotamp.bench.scale_worlds.CURVES``): planner time against map
+    size, robots and task length, on ``--cases`` seeds of generated mazes and depots.
+    Plans are not executed (no environment has these maps) and have no waypoint limit."""
+    from autotamp.bench.scale_worlds import CURVES, generate
+
+    cases = 2 if args.cases == 5 else max(args.cases, 1)
+    rows = []
+    for curve, points in CURVES.items():
+        for size, robots, tasks in points:
+            for family in ("maze", "depot"):
+                for k in range(cases):
+                    world = generate(family, size, robots, tasks, args.seed + k)
+                    row = solve_row(
+                        world.problem,
+                        args.timeout,
+                        args.seed,
+                        {"max_waypoints": None},
+                        curve=curve,
+                        point=f"s{size:02d} r{robots:02d} t{tasks:02d}",
+                        family=family,
+                        walls=world.walls,
+                        size=size,
+                    )
+                    rows.append(row)
+                    _progress(row, args.quiet, "curve", "point", "family", "walls")
+    tables = {}
+    for curve in CURVES:  # points: map size (cells per side or shelf rows), robots, tasks
+        tables[curve] = grouped(
+            [{**r, curve: r["point"]} for r in rows if r["curve"] == curve], curve
+        )
+    tables["family"] = grouped(rows, "family")
     return rows, tables
 
 

@@ -327,7 +327,9 @@ class GridRoadmap:
             pts = self.cells[ids]
             d = np.linalg.norm(pts - p, axis=1)
             order = np.argsort(d)[:12]
-            seen = self._visible(np.repeat(p[None, :], len(order), axis=0), pts[order], boxes)
+            lo, hi = np.minimum(pts[order].min(0), p), np.maximum(pts[order].max(0), p)
+            near = boxes[_overlapping(boxes, lo, hi)]
+            seen = self._visible(np.repeat(p[None, :], len(order), axis=0), pts[order], near)
             if np.any(seen):
                 k = order[int(np.argmax(seen))]
                 return int(ids[k]), float(d[k])
@@ -409,10 +411,11 @@ class GridRoadmap:
         m = cands.shape[0]
         boxes_q = _relax_for(q, self.boxes, self.eps)
         relaxed = [_relax_for(c, boxes_q, self.eps) for c in cands]
-        direct = np.array(
-            [self._visible(q[None, :], cands[i : i + 1], relaxed[i])[0] for i in range(m)],
-            dtype=bool,
-        ).reshape(m)
+        direct = np.zeros(m, dtype=bool)
+        for i in range(m):
+            lo, hi = np.minimum(q, cands[i]), np.maximum(q, cands[i])
+            near = relaxed[i][_overlapping(relaxed[i], lo, hi)]
+            direct[i] = self._visible(q[None, :], cands[i : i + 1], near)[0]
         costs = np.where(direct, np.linalg.norm(cands - q, axis=1), math.inf)
         src, lead = self._attach(q, boxes_q)
         ends: list[tuple[int, float]] = [(-1, math.inf)] * m

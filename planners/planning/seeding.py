@@ -530,6 +530,18 @@ def beam_search(
         found += 1
         yield root
     frontier = [root] if root is not None else []
+    if n > 1:  # many robots: one complete split by earliest finish, judged like the rest
+        from planners.planning.allocation import earliest_finish_split
+
+        split = earliest_finish_split(builder, deadline)
+        if split is not None and split not in seen:
+            seen.add(split)
+            cand = builder.evaluate(split, "search")
+            if cand is not None and cand.robustness > 0:
+                found += 1
+                yield cand
+            elif cand is not None and (best is None or cand.key < best.key):
+                best = cand
     for _depth in range(max_depth):
         if not frontier or time.perf_counter() > deadline or found >= max_solutions:
             break

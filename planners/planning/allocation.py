@@ -1,0 +1,69 @@
+"""A constructive split of the targets among many robots, for the visit search to start from.
+
+The beam search appends one (robot, target) visit per level and keeps a few
+states, which finds orders and assignments for two or three robots; with
+eight robots and a dozen targets most of its levels go to states that all
+look alike. This gives it one complete candidate at once: each next target
+goes to the robot that would *finish* it earliest along shortest paths (an
+insertion heuristic for the makespan), so the work is spread over the
+robots instead of going to whichever is nearest first. It is judged like
+every other candidate (exact robustness), so a wrong guess only costs one
+evaluation.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from planners.planning.seeding import SeedBuilder, State
+
+
+def earliest_finish_split(builder: SeedBuilder, deadline: float = math.inf) -> State | None:
+    """Per robot a target sequence: every target once, each to the robot that reaches it
+    soonest after its earlier ones; closing targets last. None for a single robot, when
+    some target cannot be reached, or past ``deadline``."""
+    prob = builder.problem
+    n = prob.n_agents
+    targets = builder.targets
+    if n < 2 or not targets:
+        return None
+    seqs: list[list[int]] = [[] for _ in range(n)]
+    pos = [prob.starts[a].astype(float) for a in range(n)]
+    spent = [0.0] * n
+    left = [i for i, t in enumerate(targets) if not t.closing]
+    while left:
+        if time.perf_counter() > deadline:
+            return None
+        best: tuple[float, int, int, np.ndarray] | None = None
+        for ti in left:
+            agent = targets[ti].agent
+            for a in range(n) if agent is None else [agent]:
+                cost, path, _ = builder.leg(pos[a], targets[ti].region, None, frozenset())
+                if path is None:
+                    continue
+                finish = (
+                    spent[a]
+                    + cost / builder.speed
+                    + targets[ti].dwell * math.isfinite(targets[ti].dwell)
+                )
+                if best is None or finish < best[0]:
+                    best = (finish, a, ti, path[-1])
+        if best is None:
+            return None
+        finish, a, ti, q = best
+        seqs[a].append(ti)
+        spent[a], pos[a] = finish, q
+        left.remove(ti)
+    for ti, t in enumerate(targets):
+        if not t.closing:
+            continue
+        if t.agent is not None:
+            seqs[t.agent].append(ti)
+            continue
+        # a closing visit for any robot: the one that ends nearest to it
+        costs = [builder.leg(pos[a], t.region, None, frozenset())[0] for a in range(n)]
+        seqs[int(np.argmin(costs))].append(ti)
+    return tuple(tuple(s) for s in seqs)
