@@ -31,31 +31,31 @@ def earliest_finish_split(builder: SeedBuilder, deadline: float = math.inf) -> S
     if n < 2 or not targets:
         return None
     seqs: list[list[int]] = [[] for _ in range(n)]
+    rm = builder.roadmap(frozenset())
+    centres = np.array([_centre(builder.inner[t.region]) for t in targets])
     pos = [prob.starts[a].astype(float) for a in range(n)]
     spent = [0.0] * n
+    # travel estimates: shortest paths from each robot's position to every target's centre,
+    # one roadmap query per position (the visit points are refined when the plan is built)
+    reach = [rm.paths_to(pos[a], centres)[0] for a in range(n)]
+    stay = [t.dwell if math.isfinite(t.dwell) else 0.0 for t in targets]
     left = [i for i, t in enumerate(targets) if not t.closing]
     while left:
         if time.perf_counter() > deadline:
             return None
-        best: tuple[float, int, int, np.ndarray] | None = None
+        best: tuple[float, int, int] | None = None
         for ti in left:
             agent = targets[ti].agent
             for a in range(n) if agent is None else [agent]:
-                cost, path, _ = builder.leg(pos[a], targets[ti].region, None, frozenset())
-                if path is None:
-                    continue
-                finish = (
-                    spent[a]
-                    + cost / builder.speed
-                    + targets[ti].dwell * math.isfinite(targets[ti].dwell)
-                )
-                if best is None or finish < best[0]:
-                    best = (finish, a, ti, path[-1])
+                finish = spent[a] + reach[a][ti] / builder.speed + stay[ti]
+                if math.isfinite(finish) and (best is None or finish < best[0]):
+                    best = (finish, a, ti)
         if best is None:
             return None
-        finish, a, ti, q = best
+        finish, a, ti = best
         seqs[a].append(ti)
-        spent[a], pos[a] = finish, q
+        spent[a], pos[a] = finish, centres[ti]
+        reach[a] = rm.paths_to(pos[a], centres)[0]
         left.remove(ti)
     for ti, t in enumerate(targets):
         if not t.closing:
@@ -64,6 +64,9 @@ def earliest_finish_split(builder: SeedBuilder, deadline: float = math.inf) -> S
             seqs[t.agent].append(ti)
             continue
         # a closing visit for any robot: the one that ends nearest to it
-        costs = [builder.leg(pos[a], t.region, None, frozenset())[0] for a in range(n)]
-        seqs[int(np.argmin(costs))].append(ti)
+        seqs[int(np.argmin([reach[a][ti] for a in range(n)]))].append(ti)
     return tuple(tuple(s) for s in seqs)
+
+
+def _centre(box: np.ndarray) -> np.ndarray:
+    return np.array([(box[0] + box[1]) / 2, (box[2] + box[3]) / 2])
