@@ -198,7 +198,7 @@ class Roadmap:
         return costs, paths
 
 
-GRID_ABOVE = 40
+GRID_ABOVE = 28
 """Blocking boxes beyond which :func:`make_roadmap` builds a :class:`GridRoadmap`: the
 visibility graph's cost grows with the cube of the boxes (O(n^2 B) visibility tests,
 O(n^3) shortest paths), the grid's with its cells only."""

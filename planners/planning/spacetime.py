@@ -332,23 +332,33 @@ def resolve_conflicts(
     for _ in range(max(0, orders - 2) + 4):
         candidates.append(tuple(int(a) for a in rng.permutation(n)))
     for order in candidates:
-        if order in tried or len(tried) >= orders:
-            continue
-        tried.append(order)
-        fixed: dict[int, np.ndarray] = {order[0]: plans[order[0]]}
-        ok = True
-        for k, a in enumerate(order[1:], start=1):
-            if time.perf_counter() > deadline:
-                return None
-            others = [fixed[x] for x in order[:k]]
-            later = [problem.starts[x] for x in order[k + 1 :]]
-            blocked = grid.blocked(others, steps, later)
-            planned = _plan_one(grid, a, cand.visits[a], blocked, deadline)
-            if planned is None:
-                ok = False
-                break
-            w, anchors = planned
-            fixed[a] = shortcut(w, anchors, others, obstacles, clearance, need, 0.95 * problem.vmax)
-        if ok:
-            return [fixed[a] for a in range(n)]
+        if order not in tried and len(tried) < orders:
+            tried.append(order)
+    # first the leader keeps its own plan; if no order works, the leader too follows the
+    # grid (which parks a final stay at the far side of its region instead of the near
+    # one, so that the robots after it are not shut out of a small room)
+    for replan_leader in (False, True):
+        for order in tried:
+            fixed: dict[int, np.ndarray] = {}
+            if not replan_leader:
+                fixed[order[0]] = plans[order[0]]
+            ok = True
+            for k, a in enumerate(order):
+                if a in fixed:
+                    continue
+                if time.perf_counter() > deadline:
+                    return None
+                others = [fixed[x] for x in order[:k]]
+                later = [problem.starts[x] for x in order[k + 1 :]]
+                blocked = grid.blocked(others, steps, later)
+                planned = _plan_one(grid, a, cand.visits[a], blocked, deadline)
+                if planned is None:
+                    ok = False
+                    break
+                w, anchors = planned
+                fixed[a] = shortcut(
+                    w, anchors, others, obstacles, clearance, need, 0.95 * problem.vmax
+                )
+            if ok:
+                return [fixed[a] for a in range(n)]
     return None
