@@ -15,10 +15,24 @@ from __future__ import annotations
 
 import math
 import time
+from typing import Any, Protocol
 
 import numpy as np
 
-from planners.planning.seeding import SeedBuilder, State
+#: Per robot, the indices of its targets in visiting order (the search's state).
+State = tuple[tuple[int, ...], ...]
+
+
+class SeedBuilder(Protocol):
+    """What the split reads of the search's seed builder (a protocol, so that the search
+    can import this module without an import circle)."""
+
+    problem: Any
+    targets: list[Any]
+    inner: Any
+    speed: float
+
+    def roadmap(self, blocked: frozenset) -> Any: ...
 
 
 def earliest_finish_split(builder: SeedBuilder, deadline: float = math.inf) -> State | None:

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planners.planning.allocation import State, earliest_finish_split
 from planners.planning.geometry import interpolate, segments_hit_boxes, shrink_box
 from planners.planning.problem import PlanningProblem
 from planners.planning.reading import Target, TaskReading
@@ -28,8 +29,6 @@ from planners.planning.roadmap import Roadmap, make_roadmap
 from planners.planning.verify import hold_until, required_duration
 from planners.stl.formula import EachAgent, Finally, Formula
 from planners.stl.robustness import robustness_of_parts
-
-State = tuple[tuple[int, ...], ...]
 
 
 @dataclass
@@ -664,8 +663,6 @@ def beam_search(
         yield root
     frontier = [root] if root is not None else []
     if n > 1:  # many robots: one complete split by earliest finish, judged like the rest
-        from planners.planning.allocation import earliest_finish_split
-
         split = earliest_finish_split(builder, deadline)
         if split is not None and split not in seen:
             seen.add(split)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import autotamp_envs
-from autotamp.bench.planner_speed import Case, simulate_plan
+from autotamp.bench.planner_speed import BenchProblem, simulate_plan
 from autotamp.bench.scale_worlds import CURVES, generate
 from autotamp_envs import dataset
 from planners.planning import PlanningProblem, STLPlanner, verify
@@ -162,5 +162,5 @@ def test_kitchen3_seeds_whose_robots_meet_give_way_to_other_splits(case_id: str)
     result = STLPlanner(seed=0, timeout=30).solve(problem)
     assert result.solved, result.message
     assert verify(problem, result.waypoints).ok
-    run = Case("Overcooked", case.instance, case.draw, "", case.task, LLM_OVERCOOKED)
+    run = BenchProblem("Overcooked", case.instance, case.draw, "", case.task, LLM_OVERCOOKED)
     assert simulate_plan(sc, run, problem, result.waypoints)["sim_success"]
