@@ -178,12 +178,14 @@ def cached_nlp(
     hessian: str = "limited-memory",
     max_iter: int = 200,
     time_left: float | None = None,
+    max_wall_time: float | None = MAX_WALL_TIME,
 ) -> TrajectoryNLP | None:
     """A built solver for this shape, from the cache when one exists.
 
     The time grid enters only through the robustness windows (see
     :func:`window_signature`); step lengths are parameters. None when a new
-    build is predicted to take longer than ``time_left`` seconds.
+    build is predicted to take longer than ``time_left`` seconds. ``max_wall_time``
+    None lets IPOPT stop on ``max_iter`` alone (a work budget, whatever the machine's load).
     """
     started = time.perf_counter()
     try:
@@ -192,7 +194,7 @@ def cached_nlp(
         )
     except BuildTooSlow:
         return None
-    key = ("nlp", rkey, n_faces, hessian, int(max_iter))
+    key = ("nlp", rkey, n_faces, hessian, int(max_iter), max_wall_time)
     hit = _cache_get(key)
     if hit is not None:
         hit.cache_hits += 1
@@ -209,6 +211,7 @@ def cached_nlp(
             hessian=hessian,
             max_iter=max_iter,
             time_left=time_left,
+            max_wall_time=max_wall_time,
         )
     except BuildTooSlow:
         return None
@@ -281,6 +284,7 @@ class TrajectoryNLP:
         max_iter: int = 200,
         ipopt: dict[str, Any] | None = None,
         time_left: float | None = None,
+        max_wall_time: float | None = MAX_WALL_TIME,
     ) -> None:
         self.n_agents = n_agents
         self.N = n_steps
@@ -351,7 +355,8 @@ class TrajectoryNLP:
                 "mu_strategy": "adaptive",
                 "hessian_approximation": hessian,
                 "max_iter": int(max_iter),
-                "max_wall_time": MAX_WALL_TIME,
+                # IPOPT's own default (1e20 s) where the iterations alone should decide
+                "max_wall_time": 1e20 if max_wall_time is None else float(max_wall_time),
                 **(ipopt or {}),
             },
         }

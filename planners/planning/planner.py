@@ -31,6 +31,7 @@ import numpy as np
 
 from planners.planning.geometry import interpolate
 from planners.planning.nlp import (
+    MAX_WALL_TIME,
     cached_nlp,
     choose_directions,
     choose_faces,
@@ -78,6 +79,12 @@ class PlannerOptions:
     multistart: int = 2  # perturbed restarts when no seed gives a verified plan
     hessian: str = "limited-memory"  # or "exact" (slow to build for long grids)
     max_iter: int = 150  # IPOPT iterations per solve
+    # A work budget: states the discrete search evaluates per pass. Given, the planner's
+    # time-driven cuts are off (the search's time shares, IPOPT's wall-time stop, NLP
+    # levels skipped or grids coarsened for the time left): its result does not depend on
+    # the machine's speed or load; the timeout only stops a run that overran it (status
+    # "timeout"). See docs/planner.md, "Work budgets".
+    max_expansions: int | None = None
     trust_region: float | None = None  # how far the NLP may move a seed point (10% of diag)
     length_weight: float = 1.0
     priorities: int = 3  # robot orders tried by the space-time conflict search
@@ -90,9 +97,11 @@ class STLPlanner:
 
     ``seed`` fixes every random choice (multi-start perturbations, priority
     orders), so equal inputs give equal plans unless the ``timeout`` cuts a
-    run short. Keep one planner for many calls: built NLPs are cached per
-    formula and problem shape (module-wide), and a repeated call on the same
-    problem starts from the last solution (a warm start).
+    run short; with a work budget (``max_expansions``, with ``max_iter``) no
+    time share cuts one either, only the timeout itself. Keep one planner for
+    many calls: built NLPs are cached per formula and problem shape
+    (module-wide), and a repeated call on the same problem starts from the
+    last solution (a warm start).
     """
 
     def __init__(self, *, seed: int = 0, timeout: float = 30.0, **options: Any) -> None:
@@ -105,6 +114,9 @@ class STLPlanner:
         self.seed = int(seed)
         self.timeout = float(timeout)
         self.options = PlannerOptions(**options)
+        budget = self.options.max_expansions
+        if budget is not None and not (isinstance(budget, int) and budget > 0):
+            raise ValueError(f"max_expansions must be a positive integer or None, got {budget!r}")
         self._warm: dict[tuple, list[np.ndarray]] = {}
 
     # --- public -----------------------------------------------------------------
@@ -164,6 +176,8 @@ class _Run:
         # seconds the last NLP level took (building its solver included): a level is not
         # started when less time is left, since a build cannot be interrupted
         self.level_cost = 0.0
+        # a work budget: counts decide where the search and the NLP stop, not the clock
+        self.by_work = self.opt.max_expansions is not None
         self.best: tuple[Verification, list[np.ndarray], str] | None = None
         self.stats: dict[str, Any] = {"seeds": [], "nlp": []}
         p = problem
@@ -298,9 +312,12 @@ class _Run:
                 builder,
                 width=self.opt.beam_width,
                 max_depth=depth,
-                deadline=self.t0 + 0.5 * share * self.planner.timeout,
+                deadline=(
+                    self.deadline if self.by_work else self.t0 + 0.5 * share * self.planner.timeout
+                ),
                 max_solutions=self.opt.max_seeds,
                 branching=self.opt.branching,
+                max_expansions=self.opt.max_expansions,
             ):
                 plans, source = cand.waypoints, "search"
                 if p.n_agents > 1:
@@ -401,7 +418,7 @@ class _Run:
         # a build cannot be interrupted: a grid whose robustness build is predicted not
         # to fit in half the time left is made coarser (the prediction is linear in it)
         estimate = predicted_rho_build(self.formula, len(times), p.n_agents)
-        if estimate > 0.5 * self.left():
+        if not self.by_work and estimate > 0.5 * self.left():
             shrink = max(0.5 * self.left(), 0.0) / estimate
             points = max(self.opt.min_points, int((len(times) - 1) * shrink))
             times = grid_from_seed(
@@ -437,7 +454,7 @@ class _Run:
         ubx[:-1] = np.minimum(ubx[:-1], flat0 + delta)
         n_faces = min(self.opt.faces_per_segment, obstacles.shape[0])
         for level, mult in enumerate(levels):
-            if self.left() <= self.level_cost:
+            if self.left() <= (0.0 if self.by_work else self.level_cost):
                 self.stats.setdefault("nlp_skipped", 0)
                 self.stats["nlp_skipped"] += 1
                 return None
@@ -452,7 +469,8 @@ class _Run:
                 n_faces,
                 hessian=self.opt.hessian,
                 max_iter=self.opt.max_iter,
-                time_left=self.left(),
+                time_left=None if self.by_work else self.left(),
+                max_wall_time=None if self.by_work else MAX_WALL_TIME,
             )
             if nlp is None:  # building it would overrun the deadline
                 self.stats["nlp_skipped"] = self.stats.get("nlp_skipped", 0) + 1

@@ -481,6 +481,7 @@ def beam_search(
     deadline: float,
     max_solutions: int = 3,
     branching: int = 8,
+    max_expansions: int | None = None,
 ) -> Iterator[Candidate]:
     """Yield satisfying candidates (exact robustness > 0) best-first; the best failures last.
 
@@ -490,6 +491,11 @@ def beam_search(
     a level may also append the bridge and then the target, so that routes
     that must pass a hub between rooms (``G (enter(a) -> (!rest U enter(hub)))``)
     are reachable without the hub ever looking good on its own.
+
+    The search stops at ``deadline`` (a ``time.perf_counter()`` value) or after
+    ``max_expansions`` evaluated child states, whichever comes first: with a
+    far deadline, the count alone decides, so the result does not depend on
+    the machine's speed.
     """
     prob = builder.problem
     n = prob.n_agents
@@ -502,6 +508,8 @@ def beam_search(
     root = builder.evaluate(start, "search")
     seen: set[State] = {start}
     found = 0
+    budget = math.inf if max_expansions is None else max_expansions
+    expanded = 0
     best: Candidate | None = root
     if root is not None and root.robustness > 0:
         found += 1
@@ -509,6 +517,8 @@ def beam_search(
     frontier = [root] if root is not None else []
     for _depth in range(max_depth):
         if not frontier or time.perf_counter() > deadline or found >= max_solutions:
+            break
+        if expanded >= budget:
             break
         children: list[Candidate] = []
         for cand in frontier:
@@ -523,6 +533,9 @@ def beam_search(
             bridged.sort(key=lambda c: builder.append_cost(cand, c))
             fresh = fresh[:branching] + list(dict.fromkeys(bridged))[: max(1, branching // 2)]
             for child_state in fresh:
+                if expanded >= budget:
+                    break
+                expanded += 1
                 seen.add(child_state)
                 child = builder.evaluate(child_state, "search")
                 if child is None:
