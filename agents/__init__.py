@@ -40,7 +40,8 @@ METHODS: dict[str, type[Agent]] = {
 def make_agent(method: str, llm: LLMClient | str | None = None, **options: Any) -> Agent:
     """The agent of ``method``; ``llm`` is a client or a spec string (``anthropic:MODEL``...).
 
-    ``options`` go to the agent: ``planner``, ``planner_timeout``, ``seed``, ``max_tokens``.
+    ``options`` go to the agent: ``planner``, ``planner_timeout``, ``planner_options``
+    (``STLPlanner`` options such as ``max_expansions``), ``seed``, ``max_tokens``.
     """
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; known: {', '.join(METHODS)}")

@@ -112,6 +112,7 @@ class Agent:
         *,
         planner: STLPlanner | None = None,
         planner_timeout: float = 30.0,
+        planner_options: dict[str, Any] | None = None,
         seed: int = 0,
         max_tokens: int = 2048,
     ):
@@ -122,7 +123,11 @@ class Agent:
                 "or 'files:DIR'"
             )
         self.llm = llm
-        self.planner = planner or STLPlanner(seed=seed, timeout=planner_timeout)
+        # planner_options: PlannerOptions fields, e.g. {"max_expansions": 4000} for a work
+        # budget that makes the agent's plans independent of the machine's load
+        self.planner = planner or STLPlanner(
+            seed=seed, timeout=planner_timeout, **(planner_options or {})
+        )
         self.max_tokens = max_tokens
         self.context: TaskContext | None = None
         self.trace = Trace()

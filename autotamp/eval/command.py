@@ -26,7 +26,16 @@ from autotamp.eval.runner import ERROR_STREAK
 
 JOB_FUNCTION = "autotamp.eval.pair:run_pair"
 #: The arguments that decide what a row means: a resumed run must repeat them.
-RESULT_ARGUMENTS = ("method", "scenario", "cases", "llm", "seed", "planner_timeout", "case_timeout")
+RESULT_ARGUMENTS = (
+    "method",
+    "scenario",
+    "cases",
+    "llm",
+    "seed",
+    "planner_timeout",
+    "planner_expansions",
+    "case_timeout",
+)
 
 
 class UsageError(Exception):
@@ -92,6 +101,16 @@ def add_eval_arguments(parser: argparse.ArgumentParser) -> None:
         default=30.0,
         metavar="SEC",
         help="seconds per planner call (default: %(default)g)",
+    )
+    parser.add_argument(
+        "--planner-expansions",
+        type=int,
+        default=None,
+        metavar="N",
+        help="a work budget for the planner: its search evaluates at most N states per pass "
+        "and its NLP stops on iteration counts, never on the clock, so results do not depend "
+        "on the machine's speed or load (--planner-timeout then only stops a call that "
+        "overruns it; default: time-driven)",
     )
     parser.add_argument(
         "--seed",
@@ -205,6 +224,11 @@ def build_jobs(args: argparse.Namespace) -> tuple[list[dict[str, Any]], str | No
         raise UsageError(f"--workers must be at least 1, not {args.workers}")
     if args.case_timeout <= 0:
         raise UsageError("--case-timeout must be positive")
+    if args.planner_expansions is not None and args.planner_expansions <= 0:
+        raise UsageError(
+            f"--planner-expansions must be a positive number of states, not "
+            f"{args.planner_expansions}"
+        )
     if args.progress_every <= 0:
         raise UsageError(f"--progress-every must be positive, not {args.progress_every:g}")
     if args.llm_retries is not None and args.llm_retries < 0:
@@ -258,6 +282,7 @@ def build_jobs(args: argparse.Namespace) -> tuple[list[dict[str, Any]], str | No
                         "out": args.out,
                         "seed": args.seed,
                         "planner_timeout": args.planner_timeout,
+                        "planner_expansions": args.planner_expansions,
                         "plugins": plugins,
                     }
                 )
@@ -409,7 +434,12 @@ def record_command(out: Path, args: argparse.Namespace) -> None:
         runs = recorded.get("runs", [recorded] if "argv" in recorded else [])
     settings = {name: getattr(args, name) for name in RESULT_ARGUMENTS}
     earlier = next((r["settings"] for r in reversed(runs) if "settings" in r), None)
-    if earlier is not None and earlier != settings and not args.force:
+    # a setting an earlier run did not record had its default (None) then
+    if (
+        earlier is not None
+        and any(earlier.get(name) != settings[name] for name in RESULT_ARGUMENTS)
+        and not args.force
+    ):
         changed = ", ".join(
             f"--{name.replace('_', '-')} {earlier.get(name)!r} -> {settings[name]!r}"
             for name in RESULT_ARGUMENTS

@@ -40,6 +40,12 @@ def pair_folder(method: str, model: str | None) -> str:
     return slug(f"{method}-{model or 'none'}")
 
 
+def planner_options(job: dict[str, Any]) -> dict[str, Any]:
+    """The planner options a job asks for: a work budget when it names one."""
+    budget = job.get("planner_expansions")
+    return {} if budget is None else {"max_expansions": int(budget)}
+
+
 def run_pair(job: dict[str, Any]) -> dict[str, Any]:
     """Runs ``job["method"]`` on case ``job["case"]`` of ``job["scenario"]``; returns the row."""
     from agents import make_agent
@@ -57,6 +63,7 @@ def run_pair(job: dict[str, Any]) -> dict[str, Any]:
         job["method"],
         llm=llm,
         planner_timeout=float(job.get("planner_timeout", 30.0)),
+        planner_options=planner_options(job),
         seed=int(job.get("seed", 0)),
     )
     env = make_env(job["scenario"], agent)
