@@ -7,8 +7,12 @@ methods on a few cases of every scenario. Anyone can then replay it through the
 evaluation, with no key and no cost::
 
     python examples/record_replay.py            # re-record (after a prompt changes)
-    autotamp eval --method translate,autotamp --scenario all --cases ::150 \\
-        --llm replay:examples/replay --out runs/replay-demo
+    autotamp eval --method translate,autotamp --cases ::150 --llm replay:examples/replay \\
+        --planner-expansions 4000 --out runs/replay
+
+The planner runs on a work budget (``--planner-expansions``), here and in the
+replay: AutoTAMP's semantic check shows the model the plan, so a plan that
+changed with the machine's load would change the prompt and miss its answer.
 
 The scores it gives are the planner's upper bound for a perfect translator,
 not any real model's. Re-recording leaves the file of every answer that did
@@ -34,6 +38,8 @@ HERE = Path(__file__).resolve().parent
 METHODS = ("translate", "autotamp")
 SLICE = slice(None, None, 150)
 MODEL = "scripted-reference"
+#: The planner's work budget, recording and replaying (``autotamp eval --planner-expansions``).
+EXPANSIONS = 4000
 
 
 def reference_answers(reference_stl: str):
@@ -85,7 +91,12 @@ def record(directory: Path) -> int:
             for method in METHODS:
                 client = ScriptedClient(reference_answers(case.reference_stl), model=MODEL)
                 # The same agent and environment settings as `autotamp eval`'s workers.
-                agent = make_agent(method, llm=CachedClient(client, directory), seed=0)
+                agent = make_agent(
+                    method,
+                    llm=CachedClient(client, directory),
+                    seed=0,
+                    planner_options={"max_expansions": EXPANSIONS},
+                )
                 outcome = run_episode(agent, make_env(scenario, agent), case=case.index, seed=0)
                 pairs += 1
                 print(f"{case.id:28s} {method:10s} success={outcome['success']}")

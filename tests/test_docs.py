@@ -13,12 +13,38 @@ import pytest
 
 from autotamp_envs import dataset
 from planners.stl import parse, to_preorder
+from tests.conftest import EXTRAS
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def python_blocks(path: Path) -> list[str]:
     return re.findall(r"```python\n(.*?)```", path.read_text(), flags=re.S)
+
+
+def optional_imports(blocks: list[str]) -> tuple[str, ...]:
+    """The optional modules (those of an extra) that ``blocks`` import."""
+    found = set()
+    for block in blocks:
+        for name in re.findall(r"^\s*(?:from|import)\s+([\w.]+)", block, flags=re.M):
+            parts = name.split(".")
+            for k in range(len(parts), 0, -1):
+                if ".".join(parts[:k]) in EXTRAS:
+                    found.add(".".join(parts[:k]))
+                    break
+    return tuple(sorted(found))
+
+
+def doc_pages() -> list:
+    """Every docs page with Python blocks; one that imports an extra's module is marked so."""
+    pages = []
+    for path in sorted((ROOT / "docs").glob("*.md")):
+        blocks = python_blocks(path)
+        if blocks:
+            needs = optional_imports(blocks)
+            marks = [pytest.mark.extras(*needs)] if needs else []
+            pages.append(pytest.param(path.name, marks=marks, id=path.name))
+    return pages
 
 
 def test_readme_python_blocks_run(capsys) -> None:
@@ -31,9 +57,13 @@ def test_readme_python_blocks_run(capsys) -> None:
     assert "unknown region 'room13'" in out  # the syntax checker's message, as promised
 
 
-@pytest.mark.parametrize(
-    "doc", sorted(p.name for p in (ROOT / "docs").glob("*.md") if python_blocks(p))
-)
+def test_optional_imports_are_found() -> None:
+    blocks = ["import supersuit as ss\nx = 1", "from ray.rllib.algorithms import ppo", "import os"]
+    assert optional_imports(blocks) == ("ray.rllib", "supersuit")
+    assert optional_imports(["import numpy as np"]) == ()
+
+
+@pytest.mark.parametrize("doc", doc_pages())
 def test_docs_python_blocks_run(doc: str) -> None:
     if doc == "agents.md" and not os.environ.get("ANTHROPIC_API_KEY"):
         pytest.skip("needs a real API key: the block calls Anthropic's API")

@@ -27,36 +27,44 @@ _PLANNER: Any = None
 _SHAPE: list[Any] = [None]
 
 
-def _planner(shape: tuple[Any, ...], timeout: float) -> Any:
+def _planner(shape: tuple[Any, ...], timeout: float, max_expansions: int | None = None) -> Any:
     """One planner per worker, kept while the task stays the same.
 
     Built NLPs are cached per formula and grid; a long formula's take gigabytes
     (HouseWorld task 10), so the cache is dropped when the task changes.
     """
     global _PLANNER
-    if _PLANNER is None or _PLANNER.timeout != timeout or shape != _SHAPE[0]:
+    if (
+        _PLANNER is None
+        or _PLANNER.timeout != timeout
+        or _PLANNER.options.max_expansions != max_expansions
+        or shape != _SHAPE[0]
+    ):
         from planners import STLPlanner
         from planners.planning.nlp import clear_cache
 
         clear_cache()
         gc.collect()
-        _PLANNER = STLPlanner(seed=0, timeout=timeout)
+        _PLANNER = STLPlanner(seed=0, timeout=timeout, max_expansions=max_expansions)
         _SHAPE[0] = shape
     return _PLANNER
 
 
-def solve_case(scenario: str, case_id: str | int, *, timeout: float = 30.0) -> dict[str, Any]:
+def solve_case(
+    scenario: str, case_id: str | int, *, timeout: float = 30.0, max_expansions: int | None = None
+) -> dict[str, Any]:
     """Plan one case's reference STL under its limit and execute the plan in its env.
 
     The planner runs first on its own; only if it finds no plan are the case's
     reference plans (its hand-made plan, then the plan behind its limit) handed
     to ``STLPlanner.refine`` as seeds, and the row says so (``seeded``, ``seed``).
+    ``max_expansions`` plans on a work budget (the same row on any machine).
     """
     from autotamp_envs import dataset, get_scenario
     from autotamp_envs.env import AutoTAMPParallelEnv
 
     case = dataset.case_for(scenario, case_id)
-    planner = _planner((scenario, case.instance, case.task_number), timeout)
+    planner = _planner((scenario, case.instance, case.task_number), timeout, max_expansions)
     sc = get_scenario(scenario)
     problem = sc.planning_problem(case.reference_stl, case.task)
     t0 = time.perf_counter()

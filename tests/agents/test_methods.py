@@ -8,7 +8,9 @@ import pytest
 from agents import METHODS, make_agent
 from agents.episode import make_env, run_episode
 from agents.llm import ScriptedClient
+from planners import STLPlanner
 from planners.stl import parse, to_preorder
+from tests.budget import AGENT, SAFETY_TIMEOUT, WORK
 
 # HouseWorld's default task: MasterBedroom, then RestRoom, then the goal point.
 HOUSE_STL = "['finally', 'and', 'enter(MasterBedroom)', 'finally', 'enter(RestRoom)']"
@@ -17,7 +19,7 @@ WRONG_STL = "['finally', 'enter(RestRoom)']"  # forgets the bedroom
 
 def episode(method: str, answers, scenario: str = "HouseWorld1", seed: int = 3, **options):
     llm = ScriptedClient(answers)
-    agent = make_agent(method, llm=llm, planner_timeout=20, **options)
+    agent = make_agent(method, llm=llm, **AGENT, **options)
     outcome = run_episode(agent, make_env(scenario, agent), seed=seed)
     return outcome, llm, agent
 
@@ -46,7 +48,7 @@ def test_registry_and_errors():
     "scenario", ["HouseWorld1", "HouseWorld2", "ChipsChallenge", "Overcooked", "Rover", "Wall"]
 )
 def test_oracle_succeeds_on_every_scenario(scenario):
-    outcome = run_episode(make_agent("oracle", planner_timeout=30), scenario, seed=0)
+    outcome = run_episode(make_agent("oracle", **AGENT), scenario, seed=0)
     assert outcome["success"], outcome["violations"]
     assert outcome["llm_calls"] == 0 and outcome["final_stl"]
 
@@ -130,8 +132,10 @@ def waypoint_answer(plan: dict[str, np.ndarray]) -> str:
     return "Waypoints:\n" + "\n".join(lines)
 
 
-def oracle_plan(scenario: str, seed: int) -> dict[str, np.ndarray]:
-    agent = make_agent("oracle", planner_timeout=20)
+def oracle_plan(
+    scenario: str, seed: int, planner: STLPlanner | None = None
+) -> dict[str, np.ndarray]:
+    agent = make_agent("oracle", planner=planner, **AGENT)
     env = make_env(scenario, agent)
     from agents.context import context_from_env
 
@@ -235,7 +239,7 @@ def saycan_scorer(sequence: list[str]):
 
 def test_saycan_scores_by_logprobs_where_the_backend_has_them():
     llm = ScriptedClient([], scorer=saycan_scorer(["MasterBedroom", "RestRoom"]))
-    agent = make_agent("saycan", llm=llm, planner_timeout=20)
+    agent = make_agent("saycan", llm=llm, **AGENT)
     outcome = run_episode(agent, make_env("HouseWorld1", agent), seed=3)
     assert outcome["success"] and outcome["llm_calls"] == 3
     assert [set(c) for c in llm.calls] == [{"score"}] * 3  # no rating prompt was sent
@@ -258,7 +262,7 @@ def test_saycan_falls_back_to_rating_when_the_server_has_no_logprobs():
             (200, chat_completion(a))
             for a in saycan_answers(regions, ["MasterBedroom", "RestRoom"])
         ]
-        agent = make_agent("saycan", llm=f"openai:{server.url}/v1#m", planner_timeout=20)
+        agent = make_agent("saycan", llm=f"openai:{server.url}/v1#m", **AGENT)
         outcome = run_episode(agent, make_env("HouseWorld1", agent), seed=3)
     assert outcome["success"]
     paths = [r["path"] for r in server.requests]
@@ -304,7 +308,7 @@ def test_malformed_answers_never_crash(method, answer):
 SCENARIOS = ["HouseWorld1", "HouseWorld2", "ChipsChallenge", "Overcooked", "Rover", "Wall"]
 
 
-def good_answer(method: str, scenario: str, seed: int) -> list[str]:
+def good_answer(method: str, scenario: str, seed: int, planner: STLPlanner | None = None):
     """A correct answer in the method's format, built from the reference (test-side only)."""
     import autotamp_envs
 
@@ -320,7 +324,7 @@ def good_answer(method: str, scenario: str, seed: int) -> list[str]:
         lift = "\n".join(f"prop_{i}: enter({n})" for i, n in enumerate(names, 1))
         return [f"{lift}\nLIFTED: the task", stl, f"Verdict: correct\n{stl}"]
     if method == "end2end":
-        return [waypoint_answer(oracle_plan(scenario, seed))]
+        return [waypoint_answer(oracle_plan(scenario, seed, planner))]
     region = next(iter(env.instance.regions)).name
     if method == "saycan":  # the first region, then done (whatever is feasible)
         n = len(env.instance.regions) + 1
@@ -337,21 +341,33 @@ def good_answer(method: str, scenario: str, seed: int) -> list[str]:
     return ["\n".join(f"PLAN {a}: {region}" for a in env.possible_agents)]
 
 
+# The oracle on every scenario is test_oracle_succeeds_on_every_scenario (the same episode).
 SUPPORTED = [
     (m, s)
     for m in METHODS
     for s in SCENARIOS
-    if METHODS[m].multi_agent or s in ("HouseWorld1", "HouseWorld2", "ChipsChallenge")
+    if m != "oracle"
+    and (METHODS[m].multi_agent or s in ("HouseWorld1", "HouseWorld2", "ChipsChallenge"))
 ]
+
+#: One planner per scenario for the methods below: they all plan the scenario's reference
+#: task on the same episode, so after the first one the planner starts from its solution
+#: (a warm start, which still verifies the plan against the method's own formula). Planning
+#: from cold is test_oracle_succeeds_on_every_scenario's and the planner tests'.
+_PLANNERS: dict[str, STLPlanner] = {}
+
+
+def shared_planner(scenario: str) -> STLPlanner:
+    if scenario not in _PLANNERS:
+        _PLANNERS[scenario] = STLPlanner(seed=0, timeout=SAFETY_TIMEOUT, **WORK)
+    return _PLANNERS[scenario]
 
 
 @pytest.mark.parametrize("method, scenario", SUPPORTED)
 def test_every_method_runs_on_every_scenario_it_supports(method, scenario):
-    if method == "oracle":
-        outcome = run_episode(make_agent("oracle", planner_timeout=30), scenario, seed=0)
-    else:
-        outcome, llm, _ = episode(method, good_answer(method, scenario, 0), scenario, seed=0)
-        assert len(llm.calls) >= 1
+    answer = good_answer(method, scenario, 0, planner=shared_planner(scenario))
+    outcome, llm, _ = episode(method, answer, scenario, seed=0, planner=shared_planner(scenario))
+    assert len(llm.calls) >= 1
     assert isinstance(outcome["success"], bool) and outcome["attempts"] >= 1
-    if method in ("translate", "translate_syntax", "autotamp", "nl2tl", "end2end", "oracle"):
+    if method in ("translate", "translate_syntax", "autotamp", "nl2tl", "end2end"):
         assert outcome["success"], outcome["violations"]  # the answer was the right one

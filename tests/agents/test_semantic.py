@@ -18,6 +18,7 @@ from agents.semantic import failure_report, visits
 from autotamp_envs import dataset
 from planners import PlanResult
 from planners.stl import parse, state_sequence, to_preorder
+from tests.budget import AGENT
 
 # A 0.2 m door between two rooms; a 5 m/s robot crosses it in 0.04 s, between two waypoints.
 ROOMS = {"west": [0, 1.5, 0, 2], "door": [2.02, 2.22, 0, 2], "east": [3, 5, 0, 2]}
@@ -72,7 +73,7 @@ def test_visits_reject_a_malformed_plan():
 
 
 def test_a_chips_challenge_plan_shows_every_door_it_crosses():
-    agent = make_agent("autotamp", llm=ScriptedClient([]), planner_timeout=20)
+    agent = make_agent("autotamp", llm=ScriptedClient([]), **AGENT)
     env = make_env("ChipsChallenge", agent)
     env.reset(seed=0, options={"case": 0})
     agent.reset(context_from_env(env))
@@ -116,7 +117,7 @@ def test_a_failure_check_that_corrects_the_formula_replans_and_then_shows_the_pl
     wrong = "STL: ['and', 'globally', 'enter(Kitchen)', 'finally', 'enter(RestRoom)']"
     right = "STL: ['finally', 'and', 'enter(MasterBedroom)', 'finally', 'enter(RestRoom)']"
     llm = ScriptedClient([wrong, f"Verdict: incorrect\n{right}", f"Verdict: correct\n{right}"])
-    agent = make_agent("autotamp", llm=llm, planner_timeout=20)
+    agent = make_agent("autotamp", llm=llm, **AGENT)
     outcome = run_episode(agent, make_env("HouseWorld1", agent), seed=3)
     first = llm.calls[1]["messages"][-1]["content"].split("===== Your task =====")[1]
     second = llm.calls[2]["messages"][-1]["content"].split("===== Your task =====")[1]

@@ -12,6 +12,7 @@ import pytest
 import autotamp_envs
 from autotamp.eval.sweep import solve_case
 from autotamp_envs import dataset
+from tests.budget import SAFETY_TIMEOUT, WORK
 
 #: (scenario, case id): quick ones, spread over instances, tasks and start ranges.
 SAMPLE = [
@@ -34,7 +35,7 @@ SAMPLE = [
 @pytest.mark.slow
 @pytest.mark.parametrize(("name", "case_id"), SAMPLE)
 def test_reference_is_planned_and_succeeds(name: str, case_id: str) -> None:
-    row = solve_case(name, case_id, timeout=20.0)
+    row = solve_case(name, case_id, timeout=SAFETY_TIMEOUT, max_expansions=WORK["max_expansions"])
     assert row["status"] == "solved" and not row["seeded"], row
     assert row["robustness"] > 0
     assert row["success"], row

@@ -67,11 +67,15 @@ def _run_vector(envs: gym.vector.VectorEnv, steps: int) -> int:
 @pytest.mark.parametrize("name", ALL)
 def test_vector_envs_every_id(name: str) -> None:
     env_id = autotamp_envs.env_id(name)
-    make = [lambda: gym.make(env_id, **RL)] * 2
-    assert _run_vector(gym.vector.SyncVectorEnv(make), 1000) > 0  # episodes ended and reset
-    _run_vector(gym.vector.AsyncVectorEnv(make), 500)
+    # Half-second steps (10 physics steps of 0.05 s): every episode ends at its time limit
+    # within 100 steps, so a few hundred steps see episodes end and reset.
+    coarse = {**RL, "step_dt": 0.5, "dt": 0.05}
+    assert gym.make(env_id, **coarse).unwrapped.max_steps <= 100
+    make = [lambda: gym.make(env_id, **coarse)] * 2
+    assert _run_vector(gym.vector.SyncVectorEnv(make), 220) > 0  # episodes ended and reset
+    assert _run_vector(gym.vector.AsyncVectorEnv(make), 120) > 0
     for mode in ("sync", "async"):
-        _run_vector(gym.make_vec(env_id, num_envs=2, vectorization_mode=mode, **RL), 300)
+        _run_vector(gym.make_vec(env_id, num_envs=2, vectorization_mode=mode, **coarse), 60)
     # The defaults: waypoint plans and the dict observation, one attempt per episode;
     # every other vector step is the autoreset of the episode before.
     assert _run_vector(gym.vector.SyncVectorEnv([lambda: gym.make(env_id)] * 2), 20) == 20
@@ -90,8 +94,10 @@ def test_flattening(name: str) -> None:
     assert obs.shape == small.observation_space.shape and obs.size < 500
 
 
+@pytest.mark.extras("supersuit")
 def test_supersuit_vectorises_the_parallel_env() -> None:
-    ss = pytest.importorskip("supersuit")
+    import supersuit as ss
+
     env = autotamp_envs.parallel_env("Wall", **RL)
     venv = ss.concat_vec_envs_v1(ss.pettingzoo_env_to_vec_env_v1(env), 2, base_class="gymnasium")
     obs, _ = venv.reset(seed=0)

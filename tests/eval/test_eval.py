@@ -17,6 +17,7 @@ from autotamp.eval.store import ResultStore
 from autotamp.eval.tables import Report
 from autotamp_envs import dataset
 from planners.stl import parse, to_preorder
+from tests.budget import EVAL
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -109,6 +110,7 @@ def test_rerun_skips_finished_pairs(tmp_path):
     assert (out / "results.jsonl").read_text() == first
 
 
+@pytest.mark.slow
 def test_resume_after_kill_matches_an_uninterrupted_run(tmp_path):
     # scenarios whose plans come from the search alone: no deadline cuts them short, so
     # equal inputs give equal rows whatever the machine's load (see docs/planner.md)
@@ -160,6 +162,7 @@ def test_replay_directory_reproduces_a_recorded_run(tmp_path, script):
         "--no-pictures",
         "--workers",
         "1",
+        *EVAL,
     ]
     # The script answers the translation, then AutoTAMP's semantic check keeps the formula.
     assert (
@@ -194,6 +197,7 @@ def test_the_shipped_replay_directory_replays(tmp_path):
             "--workers",
             "1",
             "--no-pictures",
+            *EVAL,
         ]
     )
     assert code == 0
@@ -224,6 +228,7 @@ def test_the_shipped_replay_directory_replays(tmp_path):
         (["--cases", "Wall/i9/t01/p01/s1"], "no case 'Wall/i9/t01/p01/s1' in Wall"),
         (["--method", "saycan", "--llm", "replay:examples/replay"], "saycan is single-robot"),
         (["--progress-every", "0"], "--progress-every must be positive"),
+        (["--planner-expansions", "0"], "--planner-expansions must be a positive number"),
     ],
 )
 def test_bad_arguments_give_one_line_and_exit_2(args, fragment, tmp_path):
@@ -261,6 +266,7 @@ def test_report_command_and_pictures(tmp_path):
     assert main(["report", str(tmp_path / "empty")]) == 2
 
 
+@pytest.mark.slow
 def test_ray_backend_runs_the_same_pairs(tmp_path):
     os.environ.setdefault("RAY_AUTH_MODE", "disabled")
     out = tmp_path / "ray"

@@ -79,6 +79,7 @@ def jobs(n: int, **extra) -> list[dict]:
     return [{"method": "sq", "scenario": "s", "case": i, "model": None, **extra} for i in range(n)]
 
 
+@pytest.mark.slow
 def test_pool_runs_everything_and_survives_timeouts_crashes_and_errors():
     odd = [
         {"method": "sq", "scenario": "s", "case": 90, "model": None, "sleep": 30},
@@ -93,11 +94,11 @@ def test_pool_runs_everything_and_survives_timeouts_crashes_and_errors():
         "tests.eval.jobs:square",
         lambda j, r: results.__setitem__(j["case"], r),
         workers=2,
-        timeout=3.0,
+        timeout=10.0,  # a busy machine's worker start (imports) fits in it; the 30 s sleep not
     )
-    assert time.monotonic() - start < 25
+    assert time.monotonic() - start < 28  # the sleeping job was stopped
     assert {c: results[c]["value"] for c in range(4)} == {0: 0, 1: 1, 2: 4, 3: 9}
-    assert results[90]["error"] == "timeout" and "3 s" in results[90]["reason"]
+    assert results[90]["error"] == "timeout" and "10 s" in results[90]["reason"]
     assert "worker crashed (exit code 3)" in results[91]["error"]
     assert results[92]["error"] == "RuntimeError: planned failure"
 
@@ -123,6 +124,7 @@ RUN_SCRIPT = textwrap.dedent(
 )
 
 
+@pytest.mark.slow
 def test_kill_minus_nine_loses_no_finished_pair(tmp_path):
     crashed, clean = tmp_path / "crashed.jsonl", tmp_path / "clean.jsonl"
     env = {**os.environ, "PYTHONPATH": os.getcwd()}

@@ -136,6 +136,7 @@ def test_dead_service_stops_before_the_first_pair(tmp_path):
     assert not (out / "results.jsonl").exists() or not settled_rows(out)
 
 
+@pytest.mark.slow
 def test_service_killed_mid_run_then_back_gives_the_uninterrupted_result(tmp_path):
     port = free_port()
     spec = f"openai:http://127.0.0.1:{port}/v1#local-model"
@@ -190,6 +191,7 @@ def test_replay_miss_is_an_error_not_a_failure(tmp_path):
     assert [r["error_kind"] for r in settled_rows(out)] == ["replay_miss", "replay_miss"]
 
 
+@pytest.mark.slow
 def test_full_disk_for_episodes_is_a_disk_error_and_rerun_completes(tmp_path):
     out = tmp_path / "run"
     folder = out / "episodes" / "Wall" / "oracle-none"
@@ -295,6 +297,7 @@ def echo_after_ping(kind: str):
     return respond
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["openai", "anthropic"])
 def test_the_key_is_in_no_output_file(tmp_path, kind):
     out, cache = tmp_path / "run", tmp_path / "cache"

@@ -33,7 +33,9 @@ def _problem(case_id: str):
 
 def _plan(problem):
     clear_cache()  # both runs build their NLPs: the builds' timing is part of what may vary
-    return STLPlanner(seed=0, timeout=SAFETY_TIMEOUT, polish=True, max_iter=60, **WORK).solve(problem)
+    return STLPlanner(seed=0, timeout=SAFETY_TIMEOUT, polish=True, max_iter=60, **WORK).solve(
+        problem
+    )
 
 
 @pytest.mark.slow

@@ -23,9 +23,9 @@ def _load(name: str):
 
 
 @pytest.mark.slow
+@pytest.mark.extras("torch", "stable_baselines3", "matplotlib")
 @pytest.mark.parametrize("scenario", ["HouseWorld1", "Wall"])
 def test_ppo_trains_logs_evaluates_and_plots(scenario: str, tmp_path, capsys) -> None:
-    pytest.importorskip("stable_baselines3")
     train = _load("train_ppo")
     args = ["--scenario", scenario, "--steps", "2048", "--seeds", "0", "--n-envs", "2"]
     args += ["--n-steps", "256", "--eval-episodes", "2", "--out", str(tmp_path)]
@@ -40,7 +40,6 @@ def test_ppo_trains_logs_evaluates_and_plots(scenario: str, tmp_path, capsys) ->
     assert train.main(again) == 0  # the saved model, reloaded
     row = json.loads(capsys.readouterr().out.splitlines()[-1])
     assert row["seed"] == 0 and set(row) >= {"deterministic", "sampled"}
-    pytest.importorskip("matplotlib")
     assert (
         train.main(["--scenario", scenario, "--out", str(tmp_path), "--plot", str(tmp_path)]) == 0
     )
@@ -48,9 +47,8 @@ def test_ppo_trains_logs_evaluates_and_plots(scenario: str, tmp_path, capsys) ->
 
 
 @pytest.mark.slow
+@pytest.mark.extras("ray.rllib", "torch")
 def test_rllib_one_iteration_with_two_env_runners(capsys) -> None:
-    pytest.importorskip("ray.rllib")
-    pytest.importorskip("torch")
     rllib = _load("train_rllib")
     args = ["--scenario", "Wall", "--iterations", "1", "--env-runners", "2", "--rollout", "100"]
     assert rllib.main(args) == 0
