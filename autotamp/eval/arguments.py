@@ -14,7 +14,16 @@ from autotamp.eval.runner import ERROR_STREAK
 from autotamp.plugins import add_plugin_option
 
 #: The arguments that decide what a row means: a resumed run must repeat them.
-RESULT_ARGUMENTS = ("method", "scenario", "cases", "llm", "seed", "planner_timeout", "case_timeout")
+RESULT_ARGUMENTS = (
+    "method",
+    "scenario",
+    "cases",
+    "llm",
+    "seed",
+    "planner_timeout",
+    "planner_expansions",
+    "case_timeout",
+)
 
 
 class UsageError(Exception):
@@ -81,6 +90,16 @@ def add_eval_arguments(parser: argparse.ArgumentParser) -> None:
         default=30.0,
         metavar="SEC",
         help="seconds per planner call (default: %(default)g)",
+    )
+    parser.add_argument(
+        "--planner-expansions",
+        type=int,
+        default=None,
+        metavar="N",
+        help="a work budget for the planner: its search evaluates at most N states per pass "
+        "and its NLP stops on iteration counts, never on the clock, so results do not depend "
+        "on the machine's speed or load (--planner-timeout then only stops a call that "
+        "overruns it; default: time-driven)",
     )
     parser.add_argument(
         "--seed",

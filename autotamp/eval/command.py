@@ -88,6 +88,11 @@ def build_jobs(args: argparse.Namespace) -> tuple[list[dict[str, Any]], str | No
         raise UsageError(f"--workers must be at least 1, not {args.workers}")
     if args.case_timeout <= 0:
         raise UsageError("--case-timeout must be positive")
+    if args.planner_expansions is not None and args.planner_expansions <= 0:
+        raise UsageError(
+            f"--planner-expansions must be a positive number of states, not "
+            f"{args.planner_expansions}"
+        )
     if args.progress_every <= 0:
         raise UsageError(f"--progress-every must be positive, not {args.progress_every:g}")
     if args.llm_retries is not None and args.llm_retries < 0:
@@ -142,6 +147,7 @@ def build_jobs(args: argparse.Namespace) -> tuple[list[dict[str, Any]], str | No
                         "out": args.out,
                         "seed": args.seed,
                         "planner_timeout": args.planner_timeout,
+                        "planner_expansions": args.planner_expansions,
                         "plugins": plugins,
                     }
                 )
@@ -278,7 +284,12 @@ def record_command(out: Path, args: argparse.Namespace, scenarios: list[str]) ->
         runs = recorded.get("runs", [recorded] if "argv" in recorded else [])
     settings = {name: getattr(args, name) for name in RESULT_ARGUMENTS}
     earlier = next((r["settings"] for r in reversed(runs) if "settings" in r), None)
-    if earlier is not None and earlier != settings and not args.force:
+    # a setting an earlier run did not record had its default (None) then
+    if (
+        earlier is not None
+        and any(earlier.get(name) != settings[name] for name in RESULT_ARGUMENTS)
+        and not args.force
+    ):
         changed = ", ".join(
             f"--{name.replace('_', '-')} {earlier.get(name)!r} -> {settings[name]!r}"
             for name in RESULT_ARGUMENTS

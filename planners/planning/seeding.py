@@ -636,6 +636,7 @@ def beam_search(
     deadline: float,
     max_solutions: int = 3,
     branching: int = 8,
+    max_expansions: int | None = None,
 ) -> Iterator[Candidate]:
     """Yield satisfying candidates (exact robustness > 0) best-first; the best failures last.
 
@@ -645,6 +646,11 @@ def beam_search(
     a level may also append the bridge and then the target, so that routes
     that must pass a hub between rooms (``G (enter(a) -> (!rest U enter(hub)))``)
     are reachable without the hub ever looking good on its own.
+
+    The search stops at ``deadline`` (a ``time.perf_counter()`` value) or after
+    ``max_expansions`` evaluated child states, whichever comes first: with a
+    far deadline, the count alone decides, so the result does not depend on
+    the machine's speed.
     """
     prob = builder.problem
     n = prob.n_agents
@@ -657,6 +663,8 @@ def beam_search(
     root = builder.evaluate(start, "search")
     seen: set[State] = {start}
     found = 0
+    budget = math.inf if max_expansions is None else max_expansions
+    expanded = 0
     best: Candidate | None = root
     if root is not None and root.robustness > 0:
         found += 1
@@ -675,6 +683,8 @@ def beam_search(
     for _depth in range(max_depth):
         if not frontier or time.perf_counter() > deadline or found >= max_solutions:
             break
+        if expanded >= budget:
+            break
         children: list[Candidate] = []
         for cand in frontier:
             fresh = [c for c in _expansions(cand.state, targets, n) if c not in seen]
@@ -691,6 +701,9 @@ def beam_search(
             # conflicts first (a split whose robots never meet before one that needs turns)
             held: list[Candidate] = []
             for child_state in fresh:
+                if expanded >= budget:
+                    break
+                expanded += 1
                 seen.add(child_state)
                 child = builder.evaluate(child_state, "search")
                 if child is None:
