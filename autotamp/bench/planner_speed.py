@@ -218,12 +218,13 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument(
         "--source",
-        choices=("auto", "dataset", "reference", "random", "rewrites", "recurrences"),
+        choices=("auto", "dataset", "reference", "random", "rewrites", "recurrences", "depot"),
         default="auto",
         help="dataset cases (auto: when the dataset exists), reference problems, random "
         "satisfiable problems (--cases of them), rewrites of the dataset's reference "
         "formulas (on --cases distinct problems per scenario) or recurring visits mixed "
-        "with other goals (--cases problems, judged by rtamt where installed) [auto]",
+        "with other goals (--cases problems, judged by rtamt where installed) or depots "
+        "(each robot that picks up must reach a drop-off; --cases layouts) [auto]",
     )
     parser.add_argument(
         "--formula",
@@ -246,7 +247,12 @@ def main(argv: list[str] | None = None) -> int:
     if args.cases < 0 or (args.cases == 0 and args.source == "reference"):
         parser.error("--cases must be at least 1 (0 = all dataset cases)")
     names = args.scenario or list(scenario_names())
-    runs = {"random": run_random, "rewrites": run_rewrites, "recurrences": run_recurrences}
+    runs = {
+        "random": run_random,
+        "rewrites": run_rewrites,
+        "recurrences": run_recurrences,
+        "depot": run_depot,
+    }
     if args.source in runs:
         return _report(runs[args.source](args, names), args)
     rows: list[dict[str, Any]] = []
@@ -299,13 +305,18 @@ def contract(timeout: float) -> float:
     return timeout + max(1.0, 0.1 * timeout)
 
 
-def solve_row(problem: Any, timeout: float, seed: int, **labels: Any) -> dict[str, Any]:
-    """Solve one problem; a JSON-able row with ``labels``, the outcome and the timing."""
+def solve_row(
+    problem: Any, timeout: float, seed: int, *, keep: list | None = None, **labels: Any
+) -> dict[str, Any]:
+    """Solve one problem; a JSON-able row with ``labels``, the outcome and the timing (the
+    result itself appended to ``keep`` where given)."""
     from planners.planning import STLPlanner
 
     t0 = time.perf_counter()
     result = STLPlanner(seed=seed, timeout=timeout).solve(problem)
     wall = time.perf_counter() - t0
+    if keep is not None:
+        keep.append(result)
     return {
         **labels,
         "agents": problem.n_agents,
@@ -426,6 +437,49 @@ def run_recurrences(args: argparse.Namespace, names: list[str]) -> tuple[list[di
         _progress(row, args.quiet, "shape", "robots", "map")
     tables = {key: grouped(rows, key) for key in ("shape", "robots", "map")}
     tables["all"] = grouped([{**r, "all": "all"} for r in rows], "all")
+    return rows, tables
+
+
+def run_depot(args: argparse.Namespace, names: list[str]) -> tuple[list[dict], dict]:
+    """``--cases`` (default 40 when 5 is left) depot layouts, 2-8 robots and 4-12 pickups;
+    each row also has the pickups per robot and the makespan against a balanced split."""
+    from autotamp.bench.depot import generate, pickups_per_robot
+
+    count = 40 if args.cases in (0, 5) else args.cases
+    rows = []
+    for k, d in enumerate(generate(count, args.seed)):
+        kept: list = []
+        row = solve_row(
+            d.problem,
+            args.timeout,
+            args.seed,
+            keep=kept,
+            index=k,
+            robots=d.robots,
+            pickups=d.pickups,
+        )
+        result = kept[0]
+        split = pickups_per_robot(d.problem, result.waypoints) if result.solved else []
+        row.update(
+            size=f"{d.robots}x{d.pickups}",
+            split=split,
+            most=max(split, default=0),
+            balanced=math.ceil(d.pickups / d.robots),
+            makespan=result.duration if result.solved else math.nan,
+        )
+        rows.append(row)
+        if not args.quiet:
+            print(
+                f"{row['size']:<6} {row['status']:<8} {row['solve_time']:7.3f}s "
+                f"split={split} makespan={row['makespan']:.1f} {row['mechanism']}",
+                flush=True,
+            )
+    tables = {key: grouped(rows, key) for key in ("robots", "pickups")}
+    tables["all"] = grouped([{**r, "all": "all"} for r in rows], "all")
+    solved = [r for r in rows if r["solved"]]
+    if solved:
+        even = sum(r["most"] <= r["balanced"] for r in solved)
+        print(f"\nsolved depots whose busiest robot has the balanced share: {even}/{len(solved)}")
     return rows, tables
 
 

@@ -41,7 +41,13 @@ from planners.planning.problem import PlanningProblem, inside_box
 from planners.planning.reading import read_task
 from planners.planning.result import PlanResult
 from planners.planning.roadmap import RoadmapTimeout
-from planners.planning.seeding import Candidate, SeedBuilder, beam_search, region_margin
+from planners.planning.seeding import (
+    Candidate,
+    SeedBuilder,
+    beam_search,
+    rebalance,
+    region_margin,
+)
 from planners.planning.verify import (
     Verification,
     compact,
@@ -302,6 +308,9 @@ class _Run:
                 max_solutions=self.opt.max_seeds,
                 branching=self.opt.branching,
             ):
+                if p.n_agents > 1:  # a balanced split of the team's visits (makespan)
+                    budget = time.perf_counter() + 0.25 * max(self.left(), 0.0)
+                    cand = rebalance(builder, cand, budget)
                 plans, source = cand.waypoints, "search"
                 if p.n_agents > 1:
                     plans, source = self.deconflict(builder, cand)

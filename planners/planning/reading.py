@@ -192,9 +192,14 @@ def read_task(formula: Formula, n_agents: int) -> TaskReading:
             stack.append((node.right, pol, bound, keep, temporal, arm))
             stack.append((node.left, pol, bound, keep, temporal, arm))
         elif isinstance(node, Implies):
-            fire = _armed_by(arm, _atoms(node.left, 1)) if pol > 0 else arm
+            triggers = _atoms(node.left, 1)
+            fire = _armed_by(arm, triggers) if pol > 0 else arm
             stack.append((node.right, pol, bound, None, temporal, fire))
-            stack.append((node.left, -pol, bound, None, temporal, arm))
+            if pol > 0 and triggers and isinstance(node.right, Finally):
+                # a response (P -> F Q): entering P is allowed, it asks for a later Q
+                followups.update(a.region for a in _atoms(node.right, 1))
+            else:
+                stack.append((node.left, -pol, bound, None, temporal, arm))
         elif isinstance(node, Equiv):
             for side in (node.left, node.right):
                 stack.append((side, pol, bound, None, temporal, arm))

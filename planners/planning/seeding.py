@@ -244,12 +244,16 @@ class SeedBuilder:
         prob = self.problem
         plans: list[np.ndarray] = []
         self._crossings = 0
+        parked: list[np.ndarray] = []
         for a in range(prob.n_agents):
             visits = self._visits(a, state[a])
             if visits is None:
                 return None
             if improve:
                 self._improve(a, visits)
+            if prob.n_agents > 1 and prob.goals is None and visits:
+                self._park(a, visits, parked)
+                parked.append(visits[-1][1])
             rows = self._timed(a, visits)
             if rows is None:
                 return None
@@ -293,6 +297,25 @@ class SeedBuilder:
                 ]
             )
         return out
+
+    def _park(self, a: int, visits: list[list], parked: list[np.ndarray]) -> None:
+        """Move the last visit point (where the robot stays) off the points where robots
+        planned before it stay, to the nearest free point of the region that is."""
+        sep = 1.2 * (self.clearance + self.problem.radius)
+        point = visits[-1][1]
+        if all(np.linalg.norm(point - q) >= sep for q in parked):
+            return
+        box = self.shallow[visits[-1][0].region]
+        grid = np.array(
+            [(x, y) for x in np.linspace(box[0], box[1], 7) for y in np.linspace(box[2], box[3], 7)]
+        )
+        grid = grid[self.roadmap(visits[-1][2]).free(grid)]
+        far = np.array([all(np.linalg.norm(g - q) >= sep for q in parked) for g in grid], bool)
+        if not np.any(far):
+            return
+        grid = grid[far]
+        before = visits[-2][1] if len(visits) > 1 else self.problem.starts[a].astype(float)
+        visits[-1][1] = grid[int(np.argmin(np.linalg.norm(grid - before, axis=1)))]
 
     def _trip(
         self, pos: np.ndarray, ti: int, visited: list[str]
@@ -640,6 +663,19 @@ def beam_search(
         found += 1
         yield root
     frontier = [root] if root is not None else []
+    split = balanced_state(builder)
+    if split is not None and split not in seen:
+        seen.add(split)
+        cand = builder.evaluate(split, "search")
+        if cand is not None:
+            if best is None or cand.key < best.key:
+                best = cand
+            if cand.robustness > 0:
+                found += 1
+                yield cand
+                if found >= max_solutions:
+                    return
+            frontier.append(cand)
     for _depth in range(max_depth):
         if not frontier or time.perf_counter() > deadline or found >= max_solutions:
             break
@@ -679,6 +715,110 @@ def beam_search(
         frontier += orderly[: max(1, width // 2)]
     if found == 0 and best is not None:
         yield best
+
+
+def _movable(builder: SeedBuilder) -> list[int]:
+    """Targets any robot may take (not closing, not recurrences, not follow-ups)."""
+    follow = builder.reading.followups
+    return [
+        i
+        for i, t in enumerate(builder.targets)
+        if t.agent is None and not t.closing and not t.repeats and t.region not in follow
+    ]
+
+
+def _centre(builder: SeedBuilder, ti: int) -> np.ndarray:
+    box = builder.inner[builder.targets[ti].region]
+    return np.array([(box[0] + box[1]) / 2, (box[2] + box[3]) / 2])
+
+
+def _tour_length(builder: SeedBuilder, a: int, seq: list[int]) -> float:
+    """Straight-line length of robot ``a``'s tour through its targets' centres."""
+    pts = [builder.problem.starts[a].astype(float), *(_centre(builder, ti) for ti in seq)]
+    return float(sum(np.linalg.norm(q - p) for p, q in itertools.pairwise(pts)))
+
+
+def balanced_state(builder: SeedBuilder) -> State | None:
+    """A split of the any-robot targets that keeps the longest tour short (makespan).
+
+    Farthest targets first, each inserted where it lengthens a tour least, into
+    the tour that is then shortest (straight lines between region centres: a
+    guess the exact scores judge). None with one robot or fewer than two such
+    targets; the follow-up visits (a drop-off after pickups) are appended by
+    :meth:`SeedBuilder.completed` when the state is scored.
+    """
+    n = builder.problem.n_agents
+    movable = _movable(builder)
+    if n < 2 or len(movable) < 2:
+        return None
+    starts = builder.problem.starts.astype(float)
+    middle = starts.mean(axis=0)
+    movable.sort(key=lambda ti: -float(np.linalg.norm(_centre(builder, ti) - middle)))
+    tours: list[list[int]] = [[] for _ in range(n)]
+    for ti in movable:
+        best: tuple[float, int, int] | None = None
+        for a in range(n):
+            for pos in range(len(tours[a]) + 1):
+                trial = [*tours[a][:pos], ti, *tours[a][pos:]]
+                length = _tour_length(builder, a, trial)
+                if best is None or length < best[0]:
+                    best = (length, a, pos)
+        _length, a, pos = best  # type: ignore[misc]
+        tours[a].insert(pos, ti)
+    return tuple(tuple(t) for t in tours)
+
+
+def rebalance(builder: SeedBuilder, cand: Candidate, deadline: float) -> Candidate:
+    """A satisfying candidate with any-robot targets moved off the robot that ends last
+    while the plan keeps satisfying the formula and the makespan shrinks."""
+    n = builder.problem.n_agents
+    movable = set(_movable(builder))
+    if n < 2 or not movable or cand.robustness <= 0:
+        return cand
+    best = cand
+    while time.perf_counter() < deadline:
+        ends = [float(w[-1, 2]) if len(w) > 1 else 0.0 for w in _moving(best.waypoints)]
+        last = int(np.argmax(ends))
+        receivers = sorted((a for a in range(n) if a != last), key=lambda a: ends[a])[:3]
+        improved = None
+        for j, ti in enumerate(best.state[last]):
+            if ti not in movable:
+                continue
+            rest = best.state[last][:j] + best.state[last][j + 1 :]
+            for a in receivers:
+                seq = list(best.state[a])
+                closing = len(seq) - (1 if seq and builder.targets[seq[-1]].closing else 0)
+                pos = min(
+                    range(closing + 1),
+                    key=lambda p, s=seq, t=ti, r=a: _tour_length(builder, r, [*s[:p], t, *s[p:]]),
+                )
+                state = list(best.state)
+                state[last] = rest
+                state[a] = tuple([*seq[:pos], ti, *seq[pos:]])
+                trial = builder.evaluate(tuple(state), best.source)
+                if (
+                    trial is not None
+                    and trial.robustness > 0
+                    and trial.duration < (improved or best).duration - 1e-6
+                ):
+                    improved = trial
+                if time.perf_counter() > deadline:
+                    break
+        if improved is None:
+            break
+        best = improved
+    return best
+
+
+def _moving(plans: list[np.ndarray]) -> list[np.ndarray]:
+    """Each plan without the rows where the robot only holds still at its end."""
+    out = []
+    for w in plans:
+        k = len(w)
+        while k > 1 and np.allclose(w[k - 1, :2], w[k - 2, :2]):
+            k -= 1
+        out.append(w[:k])
+    return out
 
 
 def _bridged(state: State, targets: list[Target], n: int, bridges: list[int]) -> Iterator[State]:
