@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planners.planning import PlanningProblem
+from planners.planning import PlanningProblem, PlanResult
 
 RADIUS = 0.15
 VMAX = 1.0
@@ -114,19 +114,17 @@ def generate(count: int, seed: int = 0) -> Iterator[DepotProblem]:
         yield depot_problem(robots, pickups, seed=seed * 1000 + k)
 
 
-def pickups_per_robot(problem: PlanningProblem, plans: list[np.ndarray]) -> list[int]:
-    """How many distinct pickups each robot's plan enters (on its waypoints' segments)."""
-    out = []
-    for w in plans:
-        dense = np.linspace(0, 1, 20)[:, None]
-        pts = (w[:-1, None, :2] + dense[None] * (w[1:, None, :2] - w[:-1, None, :2])).reshape(-1, 2)
-        if len(w) == 1:
-            pts = w[:, :2]
-        hit = 0
-        for name, b in problem.regions.items():
-            if name.startswith("pickup") and np.any(
-                (pts[:, 0] > b[0]) & (pts[:, 0] < b[1]) & (pts[:, 1] > b[2]) & (pts[:, 1] < b[3])
-            ):
-                hit += 1
-        out.append(hit)
-    return out
+def pickups_per_robot(problem: PlanningProblem, result: PlanResult) -> list[int]:
+    """How many pickups each robot was given: from the visit sequences of the seed the
+    planner returned (regions passed on the way to another do not count); empty when the
+    plan did not come from a seed of the search."""
+    from planners.planning.reading import read_task
+    from planners.stl import normal_form
+
+    seeds = result.stats.get("seeds", [])
+    if not result.solved or not seeds or not result.mechanism.startswith("search"):
+        return []
+    targets = read_task(normal_form(problem.formula, problem.horizon), problem.n_agents).targets
+    return [
+        sum(targets[ti].region.startswith("pickup") for ti in seq) for seq in seeds[-1]["state"]
+    ]

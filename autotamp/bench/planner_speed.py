@@ -459,7 +459,7 @@ def run_depot(args: argparse.Namespace, names: list[str]) -> tuple[list[dict], d
             pickups=d.pickups,
         )
         result = kept[0]
-        split = pickups_per_robot(d.problem, result.waypoints) if result.solved else []
+        split = pickups_per_robot(d.problem, result)
         row.update(
             size=f"{d.robots}x{d.pickups}",
             split=split,

@@ -79,6 +79,9 @@ def _tour(
     speed = 0.5 * world.vmax
     out = []
     shared = set(rec[0]).intersection(*rec[1:]) if len(rec) > 1 else set()
+    # a region every robot visits: a strip each, in the order of the robots' starts, and
+    # each robot patrols on its own side (fewer crossing paths)
+    lane = {int(i): k for k, i in enumerate(np.argsort(world.starts[:, 0]))}
     for i, (q0, cycle, extra) in enumerate(zip(world.starts, rec, once, strict=True)):
         rows = [(float(q0[0]), float(q0[1]), 0.0)]
         q, t = q0.astype(float), 0.0
@@ -96,6 +99,9 @@ def _tour(
         for name in order:
             if name is None:  # somewhere near the patrolled region, clear of obstacles
                 home = np.array(world.regions[cycle[0]], dtype=float)
+                if cycle[0] in shared:
+                    q = world.starts[i]
+                    home = np.array([q[0], q[0], q[1], q[1]], dtype=float)
                 reach = 0.25 * (ws[1] - ws[0])
                 inner = np.array(
                     [
@@ -109,9 +115,11 @@ def _tour(
                 box = np.array(world.regions[name], dtype=float)
                 half = 0.5 * min(box[1] - box[0], box[3] - box[2])
                 inner = box + np.array([1, -1, 1, -1]) * 0.5 * half
-                if name in shared:  # a region every robot visits: a strip each
-                    cut = np.linspace(inner[0], inner[1], len(rec) + 1)
-                    inner = np.array([cut[i], cut[i + 1], inner[2], inner[3]])
+                if name in shared:  # strips along the longer side, apart from each other
+                    k, m = lane[i], len(rec)
+                    axis = 0 if box[1] - box[0] >= box[3] - box[2] else 2
+                    lo, size = box[axis], box[axis + 1] - box[axis]
+                    inner[axis : axis + 2] = [lo + (k + 0.3) * size / m, lo + (k + 0.7) * size / m]
             for _draw in range(10):
                 goal = np.array([rng.uniform(inner[0], inner[1]), rng.uniform(inner[2], inner[3])])
                 if roadmap.free(goal[None, :])[0]:
@@ -196,6 +204,10 @@ def _formula(
     return out, tuple(goals)
 
 
+def _extent(box: list[float]) -> tuple[float, float]:
+    return (box[1] - box[0], box[3] - box[2])
+
+
 def _recurring(formula: Formula) -> bool:
     """Whether every ``G[a,b] F[0,w]`` spans at least one and a half windows (a real
     recurrence, not one visit in a late window)."""
@@ -249,7 +261,11 @@ def _draw(world: _World, shape: str, rng: np.random.Generator) -> RecurringProbl
     rec: list[list[str]] = []
     once: list[list[str]] = []
     pool = list(picks)
+    if shape == "each_agent recurrence":  # the widest region, room for a strip per robot
+        pool.sort(key=lambda x: max(_extent(world.regions[x])))
     common = pool.pop()
+    if shape == "each_agent recurrence" and max(_extent(world.regions[common])) < 0.8 * n:
+        return None
     for i in range(n):
         if shape == "recurrences of one robot" and i == 0:
             size = min(int(rng.integers(2, 4)), len(pool))
@@ -280,14 +296,14 @@ def _draw(world: _World, shape: str, rng: np.random.Generator) -> RecurringProbl
     tours = _tour(world, roadmap, rng, rec, once)
     if tours is None:
         return None
-    for _shift in range(8):  # robots that meet: one starts its tour a little later
+    for _shift in range(16):  # robots that meet: one starts its tour a little later
         plans = [plan for plan, _ in tours]
         end = max(float(w[-1, 2]) for w in plans)
         plans = [w if w[-1, 2] >= end else np.vstack([w, [*w[-1, :2], end]]) for w in plans]
         if n == 1 or not pair_conflicts(plans, 2 * world.radius + 0.01 * scale):
             break
         i = int(rng.integers(n))
-        delay = float(rng.uniform(1.0, 6.0))
+        delay = float(rng.uniform(1.0, max(6.0, 0.1 * end)))
         plan, visits = tours[i]
         later = np.vstack([plan[:1], plan + np.array([0.0, 0.0, delay])])
         tours[i] = (later, [(v, t + delay) for v, t in visits])

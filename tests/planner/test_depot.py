@@ -62,8 +62,8 @@ def test_depots_are_planned_with_balanced_splits(robots: int, pickups: int) -> N
     result = STLPlanner(timeout=30).solve(d.problem)
     assert result.solved, result.message
     assert verify(d.problem, result.waypoints).ok
-    split = pickups_per_robot(d.problem, result.waypoints)
-    assert sum(split) >= pickups and max(split) <= pickups // robots + 1, split
+    split = pickups_per_robot(d.problem, result)
+    assert sum(split) == pickups and max(split) <= -(-pickups // robots), split
 
 
 def test_depot_layout_rejects_sizes_it_cannot_build() -> None:
