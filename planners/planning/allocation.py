@@ -1,14 +1,14 @@
-"""A constructive split of the targets among many robots, for the visit search to start from.
+"""A constructive split of the targets among the robots, for the visit search to start from.
 
 The beam search appends one (robot, target) visit per level and keeps a few
-states, which finds orders and assignments for two or three robots; with
-eight robots and a dozen targets most of its levels go to states that all
-look alike. This gives it one complete candidate at once: each next target
-goes to the robot that would *finish* it earliest along shortest paths (an
-insertion heuristic for the makespan), so the work is spread over the
-robots instead of going to whichever is nearest first. It is judged like
-every other candidate (exact robustness), so a wrong guess only costs one
-evaluation.
+states, which finds orders and assignments for two or three robots and a
+handful of targets; with eight robots, or one robot and a dozen targets, most
+of its levels go to states that all look alike. This gives it complete
+candidates at once: each next target goes to the robot that would *finish* it
+earliest along shortest paths (an insertion heuristic for the makespan; for one
+robot the nearest-next tour), so the work is spread over the robots instead of
+going to whichever is nearest first. They are judged like every other candidate
+(exact robustness), so a wrong guess costs one evaluation.
 """
 
 from __future__ import annotations
@@ -21,14 +21,20 @@ import numpy as np
 from planners.planning.seeding import SeedBuilder, State
 
 
-def earliest_finish_split(builder: SeedBuilder, deadline: float = math.inf) -> State | None:
+def earliest_finish_split(
+    builder: SeedBuilder, deadline: float = math.inf, only: int | None = None
+) -> State | None:
     """Per robot a target sequence: every target once, each to the robot that reaches it
-    soonest after its earlier ones; closing targets last. None for a single robot, when
-    some target cannot be reached, or past ``deadline``."""
+    soonest after its earlier ones (for one robot: the nearest-next tour); closing
+    targets last. With ``only``, targets for any
+    robot all go to that one (the others make only their own visits: in narrow passages
+    one robot serving everything may be what lets the robots stay out of each other's
+    way). None when there is no target, some target cannot be reached, or past
+    ``deadline``."""
     prob = builder.problem
     n = prob.n_agents
     targets = builder.targets
-    if n < 2 or not targets:
+    if not targets:
         return None
     seqs: list[list[int]] = [[] for _ in range(n)]
     rm = builder.roadmap(frozenset())
@@ -45,7 +51,7 @@ def earliest_finish_split(builder: SeedBuilder, deadline: float = math.inf) -> S
             return None
         best: tuple[float, int, int] | None = None
         for ti in left:
-            agent = targets[ti].agent
+            agent = only if targets[ti].agent is None else targets[ti].agent
             for a in range(n) if agent is None else [agent]:
                 finish = spent[a] + reach[a][ti] / builder.speed + stay[ti]
                 if math.isfinite(finish) and (best is None or finish < best[0]):
@@ -64,8 +70,26 @@ def earliest_finish_split(builder: SeedBuilder, deadline: float = math.inf) -> S
             seqs[t.agent].append(ti)
             continue
         # a closing visit for any robot: the one that ends nearest to it
-        seqs[int(np.argmin([reach[a][ti] for a in range(n)]))].append(ti)
+        a = int(np.argmin([reach[a][ti] for a in range(n)])) if only is None else only
+        seqs[a].append(ti)
     return tuple(tuple(s) for s in seqs)
+
+
+def candidate_splits(builder: SeedBuilder, deadline: float = math.inf) -> list[State]:
+    """The earliest-finish split, then (for up to ``SOLO_UP_TO`` robots) each robot
+    serving every shared target alone; distinct states only."""
+    n = builder.problem.n_agents
+    out: list[State] = []
+    for only in [None, *(range(n) if 1 < n <= SOLO_UP_TO else [])]:
+        split = earliest_finish_split(builder, deadline, only)
+        if split is not None and split not in out:
+            out.append(split)
+    return out
+
+
+SOLO_UP_TO = 3
+"""Robots up to which :func:`candidate_splits` also offers one robot doing every shared
+visit (one candidate per robot)."""
 
 
 def _centre(box: np.ndarray) -> np.ndarray:

@@ -65,7 +65,10 @@ class PlannerOptions:
     Lengths are in workspace units; ``None`` means "derive from the problem".
     """
 
-    margin: float | None = None  # extra clearance beyond the radius (default 1% of the diagonal)
+    # extra clearance beyond the radius; default 1% of the diagonal, at most the radius
+    # (a robot's tracking error does not grow with the map: on a 30 m map 1% would
+    # close 1 m aisles)
+    margin: float | None = None
     speed_fraction: float = 0.9  # seeds move at this fraction of vmax
     beam_width: int = 4
     branching: int = 8  # children evaluated per beam state (nearest new legs first)
@@ -87,6 +90,13 @@ class PlannerOptions:
     priorities: int = 3  # robot orders tried by the space-time conflict search
     max_waypoints: int | None = 64  # longest plan per robot (the environments' default limit)
     good_robustness: float | None = None  # verified but below this: a fallback (rho_cap / 10)
+
+
+def default_margin(problem: PlanningProblem) -> float:
+    """The planner's extra clearance: 1% of the workspace diagonal, capped at the robot
+    radius (for robots of radius 0 the 1% alone)."""
+    wide = 0.01 * problem.scale
+    return min(wide, problem.radius) if problem.radius > 0 else wide
 
 
 class STLPlanner:
@@ -171,7 +181,7 @@ class _Run:
         self.best: tuple[Verification, list[np.ndarray], str] | None = None
         self.stats: dict[str, Any] = {"seeds": [], "nlp": []}
         p = problem
-        self.margin = self.opt.margin if self.opt.margin is not None else 0.01 * p.scale
+        self.margin = self.opt.margin if self.opt.margin is not None else default_margin(p)
         # the search and the NLP work on an equivalent normal form (same exact robustness
         # on every plan within the horizon); plans are verified against p.formula
         self.formula = normal_form(p.formula, p.horizon)

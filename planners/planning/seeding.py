@@ -530,11 +530,12 @@ def beam_search(
         found += 1
         yield root
     frontier = [root] if root is not None else []
-    if n > 1:  # many robots: one complete split by earliest finish, judged like the rest
-        from planners.planning.allocation import earliest_finish_split
+    if targets:  # complete candidates: earliest-finish split, nearest-next tour
+        from planners.planning.allocation import candidate_splits
 
-        split = earliest_finish_split(builder, deadline)
-        if split is not None and split not in seen:
+        for split in candidate_splits(builder, deadline):
+            if split in seen:
+                continue
             seen.add(split)
             cand = builder.evaluate(split, "search")
             if cand is not None and cand.robustness > 0:
