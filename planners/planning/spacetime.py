@@ -131,7 +131,9 @@ def _plan_one(
     b = grid.builder
     steps = blocked.shape[0]
     never_after = np.flip(np.logical_or.accumulate(np.flip(blocked, 0), 0), 0)  # blocked at >= t
-    cum = np.concatenate([np.zeros((1, *grid.shape), int), np.cumsum(blocked, 0)])
+    cum = np.concatenate(  # int32: half the memory of int64 on big maps
+        [np.zeros((1, *grid.shape), np.int32), np.cumsum(blocked, 0, dtype=np.int32)]
+    )
     t = 0
     cur = grid.cell(p.starts[agent])
     path: list[tuple[int, tuple[int, int]]] = [(0, cur)]
