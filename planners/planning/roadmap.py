@@ -237,8 +237,9 @@ class GridRoadmap:
     distance field, so the cost per query is O(C log C) for C cells, whatever the
     number of boxes. The returned polyline is the grid path with its corners cut
     where the straight segment is free (checked exactly against the boxes), so it
-    is collision-free like the visibility graph's, and at most a few percent longer
-    than the shortest path. Same interface as :class:`Roadmap` (``nodes`` is empty:
+    is collision-free like the visibility graph's, and a few percent longer than the
+    shortest path through gaps wider than about two cells (narrower ones are lost).
+    Same interface as :class:`Roadmap` (``nodes`` is empty:
     region candidates come from the region's own sample points).
     """
 
@@ -404,8 +405,9 @@ class GridRoadmap:
     def paths_to(
         self, q: np.ndarray, cands: np.ndarray, *, best_only: bool = True
     ) -> tuple[np.ndarray, list[np.ndarray | None]]:
-        """Path lengths from q to each candidate point (grid estimates, exact for the
-        polylines built), and the polyline(s); like :meth:`Roadmap.paths_to`."""
+        """Path lengths from q to each candidate point (along the grid: upper bounds of
+        the straightened polylines' lengths, so that candidates are ranked alike), and the
+        polyline(s); like :meth:`Roadmap.paths_to`."""
         q = np.asarray(q, dtype=float)
         cands = np.asarray(cands, dtype=float).reshape(-1, 2)
         m = cands.shape[0]
