@@ -558,8 +558,8 @@ def beam_search(
             fresh.sort(key=lambda c: builder.append_cost(cand, c))
             bridged.sort(key=lambda c: builder.append_cost(cand, c))
             fresh = fresh[:branching] + list(dict.fromkeys(bridged))[: max(1, branching // 2)]
-            # several robots: a parent's satisfying children are offered fewest robot
-            # conflicts first (a split whose robots never meet before one that needs turns)
+            # several robots: a parent's satisfying children whose robots meet are offered
+            # after those whose robots never do, fewest conflicts first
             held: list[Candidate] = []
             for child_state in fresh:
                 seen.add(child_state)
@@ -569,7 +569,7 @@ def beam_search(
                 if best is None or child.key < best.key:
                     best = child
                 if child.robustness > 0:
-                    if n > 1:
+                    if n > 1 and child.conflicts > 0:
                         held.append(child)
                     else:
                         found += 1

@@ -164,3 +164,21 @@ def test_kitchen3_seeds_whose_robots_meet_give_way_to_other_splits(case_id: str)
     assert verify(problem, result.waypoints).ok
     run = Case("Overcooked", case.instance, case.draw, "", case.task, LLM_OVERCOOKED)
     assert simulate_plan(sc, run, problem, result.waypoints)["sim_success"]
+
+
+@pytest.mark.parametrize(
+    "case_id", ["Overcooked/i1/t01/p02/s3", "Overcooked/i1/t01/p04/s5", "Overcooked/i1/t01/p13/s1"]
+)
+def test_oracle_kitchen1_cases_where_both_robots_end_in_the_small_room(case_id: str) -> None:
+    """The reference formula on the three cases the oracle sweep did not solve: the robots
+    start side by side and both end in the CookingRoom; one robot serving every ingredient
+    (or a split whose robots never meet) gets both in."""
+    case = dataset.get(case_id)
+    env = autotamp_envs.parallel_env(case.scenario, instance=None, max_waypoints=256)
+    env.reset(options={"case": case_id})
+    result = STLPlanner(timeout=30).solve(env.planning_problem(case.reference_stl))
+    assert result.solved, result.message
+    plan = dict(zip(env.agents, result.waypoints, strict=True))
+    _, _, _, _, infos = env.step(plan)
+    info = next(iter(infos.values()))
+    assert info["success"], (info["violations"], info["task_failures"])
