@@ -182,3 +182,20 @@ def test_oracle_kitchen1_cases_where_both_robots_end_in_the_small_room(case_id: 
     _, _, _, _, infos = env.step(plan)
     info = next(iter(infos.values()))
     assert info["success"], (info["violations"], info["task_failures"])
+
+
+def test_bench_scale_prints_the_curves_and_writes_rows(tmp_path, capsys, monkeypatch) -> None:
+    import json
+
+    from autotamp.bench import planner_speed, scale_worlds
+
+    small = {"map size": [(4, 2, 2), (5, 2, 2)], "robots": [(4, 3, 2)]}
+    monkeypatch.setattr(scale_worlds, "CURVES", small)
+    out = tmp_path / "scale.json"
+    assert planner_speed.main(["--scale", "--cases", "1", "--quiet", "--json", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "map size" in printed and "robots" in printed and "s05 r02 t02" in printed
+    rows = json.loads(out.read_text())["rows"]
+    assert len(rows) == 2 * 3  # each point on one maze and one depot
+    assert {r["family"] for r in rows} == {"maze", "depot"}
+    assert all(r["solved"] for r in rows), [r["message"] for r in rows if not r["solved"]]
