@@ -512,7 +512,10 @@ def beam_search(
     the formula makes some region lift avoidances (``!a U b``: a *bridge*),
     a level may also append the bridge and then the target, so that routes
     that must pass a hub between rooms (``G (enter(a) -> (!rest U enter(hub)))``)
-    are reachable without the hub ever looking good on its own.
+    are reachable without the hub ever looking good on its own. Before the first level a
+    few complete candidates (:func:`planners.planning.allocation.candidate_splits`) are
+    judged; with several robots, satisfying children whose robots meet are offered after
+    those whose robots never do.
     """
     prob = builder.problem
     n = prob.n_agents
@@ -536,9 +539,9 @@ def beam_search(
         for split in candidate_splits(builder, deadline):
             if split in seen:
                 continue
-            seen.add(split)
             cand = builder.evaluate(split, "search")
             if cand is not None and cand.robustness > 0:
+                seen.add(split)  # an unsatisfying one stays open to the beam's own levels
                 found += 1
                 yield cand
             elif cand is not None and (best is None or cand.key < best.key):
