@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planners.planning.allocation import State, earliest_finish_split
+from planners.planning.allocation import State, candidate_splits
 from planners.planning.geometry import interpolate, segments_hit_boxes, shrink_box
 from planners.planning.problem import PlanningProblem
 from planners.planning.reading import Target, TaskReading
@@ -668,7 +668,10 @@ def beam_search(
     the formula makes some region lift avoidances (``!a U b``: a *bridge*),
     a level may also append the bridge and then the target, so that routes
     that must pass a hub between rooms (``G (enter(a) -> (!rest U enter(hub)))``)
-    are reachable without the hub ever looking good on its own.
+    are reachable without the hub ever looking good on its own. Before the first level a
+    few complete candidates are judged (:func:`planners.planning.allocation.candidate_splits`
+    and, with several robots, :func:`balanced_state`); with several robots, satisfying
+    children whose robots meet are offered after those whose robots never do.
 
     The search stops at ``deadline`` (a ``time.perf_counter()`` value) or after
     ``max_expansions`` evaluated child states, whichever comes first: with a
@@ -693,24 +696,26 @@ def beam_search(
         found += 1
         yield root
     frontier = [root] if root is not None else []
-    # many robots: whole splits of the targets first, judged like the rest: the earliest
-    # finish (roadmap travel times) and the balanced tours (shortest longest tour)
-    splits = (earliest_finish_split(builder, deadline), balanced_state(builder)) if n > 1 else ()
+    # complete candidates first: the earliest-finish splits (roadmap travel times) and,
+    # with several robots, the balanced tours (shortest longest tour); an unsatisfying one
+    # stays open to the beam's own levels (not marked seen)
+    splits: list[State | None] = list(candidate_splits(builder, deadline)) if targets else []
+    if n > 1:
+        splits.append(balanced_state(builder))
     for split in splits:
         if split is None or split in seen:
             continue
-        seen.add(split)
         cand = builder.evaluate(split, "search")
         if cand is None:
             continue
-        if best is None or cand.key < best.key:
-            best = cand
         if cand.robustness > 0:
+            seen.add(split)
             found += 1
             yield cand
             if found >= max_solutions:
                 return
-        frontier.append(cand)
+        elif best is None or cand.key < best.key:
+            best = cand
     for _depth in range(max_depth):
         if not frontier or time.perf_counter() > deadline or found >= max_solutions:
             break
@@ -728,8 +733,8 @@ def beam_search(
             fresh.sort(key=lambda c: builder.append_cost(cand, c))
             bridged.sort(key=lambda c: builder.append_cost(cand, c))
             fresh = fresh[:branching] + list(dict.fromkeys(bridged))[: max(1, branching // 2)]
-            # several robots: a parent's satisfying children are offered fewest robot
-            # conflicts first (a split whose robots never meet before one that needs turns)
+            # several robots: a parent's satisfying children whose robots meet are offered
+            # after those whose robots never do, fewest conflicts first
             held: list[Candidate] = []
             for child_state in fresh:
                 if expanded >= budget:
@@ -742,7 +747,7 @@ def beam_search(
                 if best is None or child.key < best.key:
                     best = child
                 if child.robustness > 0:
-                    if n > 1:
+                    if n > 1 and child.conflicts > 0:
                         held.append(child)
                     else:
                         found += 1

@@ -164,3 +164,38 @@ def test_kitchen3_seeds_whose_robots_meet_give_way_to_other_splits(case_id: str)
     assert verify(problem, result.waypoints).ok
     run = BenchProblem("Overcooked", case.instance, case.draw, "", case.task, LLM_OVERCOOKED)
     assert simulate_plan(sc, run, problem, result.waypoints)["sim_success"]
+
+
+@pytest.mark.parametrize(
+    "case_id", ["Overcooked/i1/t01/p02/s3", "Overcooked/i1/t01/p04/s5", "Overcooked/i1/t01/p13/s1"]
+)
+def test_oracle_kitchen1_cases_where_both_robots_end_in_the_small_room(case_id: str) -> None:
+    """The reference formula on the three cases the oracle sweep did not solve: the robots
+    start side by side and both end in the CookingRoom; one robot serving every ingredient
+    (or a split whose robots never meet) gets both in."""
+    case = dataset.get(case_id)
+    env = autotamp_envs.parallel_env(case.scenario, instance=None, max_waypoints=256)
+    env.reset(options={"case": case_id})
+    result = STLPlanner(timeout=30).solve(env.planning_problem(case.reference_stl))
+    assert result.solved, result.message
+    plan = dict(zip(env.agents, result.waypoints, strict=True))
+    _, _, _, _, infos = env.step(plan)
+    info = next(iter(infos.values()))
+    assert info["success"], (info["violations"], info["task_failures"])
+
+
+def test_bench_scale_prints_the_curves_and_writes_rows(tmp_path, capsys, monkeypatch) -> None:
+    import json
+
+    from autotamp.bench import planner_speed, scale_worlds
+
+    small = {"map size": [(4, 2, 2), (5, 2, 2)], "robots": [(4, 3, 2)]}
+    monkeypatch.setattr(scale_worlds, "CURVES", small)
+    out = tmp_path / "scale.json"
+    assert planner_speed.main(["--scale", "--cases", "1", "--quiet", "--json", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "map size" in printed and "robots" in printed and "s05 r02 t02" in printed
+    rows = json.loads(out.read_text())["rows"]
+    assert len(rows) == 2 * 3  # each point on one maze and one depot
+    assert {r["family"] for r in rows} == {"maze", "depot"}
+    assert all(r["solved"] for r in rows), [r["message"] for r in rows if not r["solved"]]
