@@ -33,7 +33,7 @@ from planners.stl.formula import (
     format_number,
     substitute,
 )
-from planners.stl.online import OnlineMonitor
+from planners.stl.online import OnlineMonitor, PartsMonitor
 from planners.stl.parser import (
     MAX_DEPTH,
     Problem,
@@ -77,6 +77,7 @@ __all__ = [
     "NotEnter",
     "OnlineMonitor",
     "Or",
+    "PartsMonitor",
     "Problem",
     "Prop",
     "STLSyntaxError",

@@ -2,8 +2,15 @@
 
 :class:`OnlineMonitor` gives after every :meth:`~OnlineMonitor.update` exactly
 what :func:`planners.stl.robustness.robustness` gives on the samples seen so
-far (windows reaching past the last sample clipped, as there). It keeps, per
-formula node, only what can still change:
+far (windows reaching past the last sample clipped, as there).
+
+Two engines. Where the formula's nesting has a closed form (unbounded ``F``,
+``G``, ``U`` nested to any depth, top-level windows, windows inside a
+top-level ``G``: every operator nesting of the built-in scenarios' tasks but
+windows nested deeper), :class:`planners.stl.closed_form.ClosedMonitor` runs,
+amortised O(1) per sample (its docstring gives the algorithm per operator).
+Everything else runs the general monitor below, which keeps, per formula
+node, only what can still change:
 
 * A node's value at sample k is *settled* once the newest sample lies beyond
   ``t_k`` plus the node's horizon (the sum of window ends down the tree):
@@ -32,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from planners.stl.closed_form import ClosedMonitor, Unsupported
 from planners.stl.formula import (
     And,
     EachAgent,
@@ -148,27 +156,49 @@ class OnlineMonitor:
         self._n = 0
         self._final: float | None = None
         self._last = math.nan
+        self._last_t = math.nan
+        try:  # the closed forms where they apply (planners.stl.closed_form)
+            self._closed: ClosedMonitor | None = ClosedMonitor(
+                self.formula, self._boxes, self.n_agents
+            )
+        except Unsupported:
+            self._closed = None
 
     # --- public ---------------------------------------------------------------------
+
+    @property
+    def closed_form(self) -> bool:
+        """Whether the closed forms of :mod:`planners.stl.closed_form` (O(1) a sample) apply."""
+        return self._closed is not None
 
     @property
     def n_samples(self) -> int:
         """How many samples have been seen."""
         return self._n
 
-    def update(self, samples: np.ndarray | Sequence[Any]) -> float:
-        """Append samples; return the robustness at ``t = 0`` of everything seen so far."""
-        arrays = self._checked(samples)
+    def update(self, samples: np.ndarray | Sequence[Any], *, check: bool = True) -> float:
+        """Append samples; return the robustness at ``t = 0`` of everything seen so far.
+
+        ``check=False`` skips the validation of ``samples`` (shapes, finite values,
+        times continuing, one grid): for callers that built them (an environment).
+        """
+        arrays = self._checked(samples) if check else _as_list(samples)
         k = arrays[0].shape[0]
         if k == 0:
             if self._n == 0:
                 raise ValueError("no samples yet: the first update needs at least one sample")
             return self._last
+        self._n += k
+        self._last_t = float(arrays[0][-1, 2])
+        if self._closed is not None:
+            self._last = self._closed.update(
+                [a[:, 0] for a in arrays], [a[:, 1] for a in arrays], arrays[0][:, 2]
+            )
+            return self._last
         self._times.append(arrays[0][:, 2])
         for i, arr in enumerate(arrays):
             self._x[i].append(arr[:, 0])
             self._y[i].append(arr[:, 1])
-        self._n += k
         if self._final is None:
             self._last = self._evaluate()
         return self._last
@@ -176,34 +206,7 @@ class OnlineMonitor:
     # --- input ------------------------------------------------------------------------
 
     def _checked(self, samples: Any) -> list[np.ndarray]:
-        if isinstance(samples, (list, tuple)) and len(samples) == 0:
-            raise ValueError("samples is empty: pass a (k, 3) array (or one per robot)")
-        items, many = split_agents(samples)
-        if self.n_agents > 1 and not many:
-            raise ValueError(
-                f"this monitor follows {self.n_agents} robots: pass a list of "
-                f"{self.n_agents} (k, 3) arrays, one per robot"
-            )
-        if len(items) != self.n_agents:
-            raise ValueError(
-                f"got samples for {len(items)} robot(s); this monitor follows {self.n_agents}"
-            )
-        arrays = [check_trajectory(a, i, allow_empty=True) for i, a in enumerate(items)]
-        sizes = {a.shape[0] for a in arrays}
-        if len(sizes) > 1:
-            raise ValueError(
-                f"robots must have equally many new samples, got {[a.shape[0] for a in arrays]}"
-            )
-        if arrays[0].shape[0]:
-            shared_grid(arrays)
-            first = float(arrays[0][0, 2])
-            if self._n and not first > self._times.view(self._n - 1, self._n)[0]:
-                last = float(self._times.view(self._n - 1, self._n)[0])
-                raise ValueError(
-                    f"times must continue strictly after the last sample: got t={first!r} "
-                    f"after t={last!r}"
-                )
-        return arrays
+        return check_samples(samples, self.n_agents, self._last_t if self._n else None)
 
     # --- the evaluation DAG -------------------------------------------------------------
 
@@ -422,6 +425,82 @@ class OnlineMonitor:
         return value
 
 
+def check_samples(samples: Any, n_agents: int, last_t: float | None) -> list[np.ndarray]:
+    """New samples as one ``(k, 3)`` array per robot, checked; ``last_t``: the time before."""
+    if isinstance(samples, (list, tuple)) and len(samples) == 0:
+        raise ValueError("samples is empty: pass a (k, 3) array (or one per robot)")
+    items, many = split_agents(samples)
+    if n_agents > 1 and not many:
+        raise ValueError(
+            f"this monitor follows {n_agents} robots: pass a list of "
+            f"{n_agents} (k, 3) arrays, one per robot"
+        )
+    if len(items) != n_agents:
+        raise ValueError(f"got samples for {len(items)} robot(s); this monitor follows {n_agents}")
+    arrays = [check_trajectory(a, i, allow_empty=True) for i, a in enumerate(items)]
+    sizes = {a.shape[0] for a in arrays}
+    if len(sizes) > 1:
+        raise ValueError(
+            f"robots must have equally many new samples, got {[a.shape[0] for a in arrays]}"
+        )
+    if arrays[0].shape[0]:
+        shared_grid(arrays)
+        first = float(arrays[0][0, 2])
+        if last_t is not None and not first > last_t:
+            last = last_t
+            raise ValueError(
+                f"times must continue strictly after the last sample: got t={first!r} "
+                f"after t={last!r}"
+            )
+    return arrays
+
+
+class PartsMonitor:
+    """Online robustness of several formulas on one trajectory (a task's top-level parts).
+
+    ``update(samples)`` returns each formula's value, as one
+    :class:`OnlineMonitor` per formula would; the closed forms share the
+    predicates' values between the formulas.
+    """
+
+    def __init__(
+        self, formulas: Sequence[Formula | str], regions: RegionMap, *, n_agents: int = 1
+    ) -> None:
+        parts = [coerce_formula(f) for f in formulas]
+        if not parts:
+            raise ValueError("formulas is empty: give at least one formula")
+        first = OnlineMonitor(parts[0], regions, n_agents=n_agents)  # checks the arguments
+        boxes: dict[str, Box] = {}
+        for f in parts:
+            check_formula(f, n_agents)
+            boxes.update(region_boxes(f, regions))
+        self._closed = ClosedMonitor(parts, boxes, n_agents)
+        self._open = {
+            i: first if i == 0 else OnlineMonitor(f, regions, n_agents=n_agents)
+            for i, (f, top) in enumerate(zip(parts, self._closed.tops, strict=True))
+            if top is None
+        }
+        self.n_agents = int(n_agents)
+        self._last_t: float | None = None
+
+    def update(self, samples: np.ndarray | Sequence[Any], *, check: bool = True) -> list[float]:
+        """Append samples; each formula's robustness at ``t = 0`` of everything so far."""
+        arrays = check_samples(samples, self.n_agents, self._last_t) if check else _as_list(samples)
+        if arrays[0].shape[0] == 0:
+            raise ValueError("no samples: pass at least one new sample")
+        self._last_t = float(arrays[0][-1, 2])
+        out = self._closed.update_parts(
+            [a[:, 0] for a in arrays], [a[:, 1] for a in arrays], arrays[0][:, 2]
+        )
+        for i, mon in self._open.items():
+            out[i] = mon.update(arrays, check=False)
+        return out
+
+
+def _as_list(samples: Any) -> list[np.ndarray]:
+    return [samples] if isinstance(samples, np.ndarray) else list(samples)
+
+
 def _until_terms(
     phi: np.ndarray, psi: np.ndarray, pos: int, lo0: int, phimin: float
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -434,4 +513,4 @@ def _until_terms(
     return terms, mins
 
 
-__all__ = ["OnlineMonitor"]
+__all__ = ["OnlineMonitor", "PartsMonitor"]
