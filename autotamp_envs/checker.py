@@ -40,6 +40,8 @@ class Outcome:
     task_failures: list[str]
     trajectories: list[np.ndarray]
     state_sequences: list[Any] = field(default_factory=list)
+    #: a robot touched a wall, the boundary or another robot
+    collided: bool = False
 
 
 def contact_violations(contacts: Sequence[Contact], agent: int) -> list[str]:
@@ -165,4 +167,63 @@ def check(
 
         colors = {r.name: r.color for r in inst.regions}
         states = state_sequence(trajectories, regions, colors=colors)
-    return Outcome(is_success(rho, violations), rho, violations, failures, trajectories, states)
+    return Outcome(
+        is_success(rho, violations),
+        rho,
+        violations,
+        failures,
+        trajectories,
+        states,
+        collided=bool(contacts),
+    )
+
+
+@dataclass
+class Verdict:
+    """One velocity step judged: the outcome so far and whether the episode ends."""
+
+    outcome: Outcome
+    terminated: bool
+    truncated: bool
+
+
+def judge_velocity(
+    scenario: Scenario,
+    task: Task,
+    robustness: float,
+    contacts: Sequence[Contact],
+    positions: np.ndarray,
+    t: float,
+    general: Sequence[str],
+    rejected: dict[int, str],
+) -> Verdict:
+    """The checker's rules on a velocity episode so far.
+
+    Contacts (and rejected commands) are violations and end the episode;
+    success is :func:`is_success` with the goal points checked at
+    ``positions``; at the time limit the episode is truncated, and the goal
+    misses then count as violations.
+    """
+    n = len(positions)
+    violations = []
+    for i in range(n):
+        v = list(general)
+        if i in rejected:
+            v.append(f"command rejected: {rejected[i]}")
+        if contacts:
+            v += contact_violations(contacts, i)
+        violations.append(v)
+    goal_misses = [
+        goal_violation(
+            scenario, None if task.goals is None else task.goals[i], positions[i : i + 1]
+        )
+        for i in range(n)
+    ]
+    success = is_success(robustness, [v + g for v, g in zip(violations, goal_misses, strict=True)])
+    failed = any(violations)
+    truncated = not (success or failed) and t >= scenario.plan_horizon(task) - 1e-9
+    if (failed or truncated) and not success:
+        for v, g in zip(violations, goal_misses, strict=True):
+            v += g
+    outcome = Outcome(success, robustness, violations, [], [], collided=bool(contacts))
+    return Verdict(outcome, success or failed, truncated)

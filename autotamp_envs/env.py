@@ -25,14 +25,13 @@ from gymnasium.wrappers import PassiveEnvChecker
 from pettingzoo import ParallelEnv
 
 from autotamp_envs.checker import Outcome
-from autotamp_envs.control import CONTROLS, VelocityControl, WaypointControl
+from autotamp_envs.control import CONTROLS, Control, StepResult, VelocityControl, WaypointControl
 from autotamp_envs.observation import OBSERVATIONS, ArrayObservation, DictObservation
 from autotamp_envs.plans import MAX_WAYPOINTS
-from autotamp_envs.reward import REWARDS, goal_margin, plan_reward, potential, velocity_reward
+from autotamp_envs.reward import REWARDS, step_reward, task_potential
 from autotamp_envs.scenario import Instance, Scenario, Task
 from autotamp_envs.sim import World
-from autotamp_envs.task_progress import feature_count
-from autotamp_envs.text import attempt_head, describe, episode_head, feedback_lines
+from autotamp_envs.text import describe, feedback_lines
 
 FEEDBACKS = ("physical", "full")
 RENDER_MODES = ("rgb_array", "human")
@@ -178,7 +177,7 @@ class AutoTAMPParallelEnv(ParallelEnv):
             else ArrayObservation(self.scenario, per_agent=True)
         )
         if control == "velocity":
-            self._control: WaypointControl | VelocityControl = VelocityControl(
+            self._control: Control = VelocityControl(
                 self.scenario,
                 strict=self.strict,
                 dt=self.dt,
@@ -187,7 +186,11 @@ class AutoTAMPParallelEnv(ParallelEnv):
             )
         else:
             self._control = WaypointControl(
-                self.scenario, max_waypoints=self.max_waypoints, strict=self.strict
+                self.scenario,
+                max_waypoints=self.max_waypoints,
+                strict=self.strict,
+                dt=self.dt,
+                max_attempts=self.max_attempts,
             )
         # One space object per agent, so that seeding one leaves the others alone.
         self._obs_spaces = {a: copy.deepcopy(self._observer.space) for a in self.possible_agents}
@@ -275,7 +278,7 @@ class AutoTAMPParallelEnv(ParallelEnv):
             task = self.scenario.default_task(idx, rng)
         self._start(task)
         # The fixed-shape entries of every step's info, so vector envs see the same keys.
-        rho = self._control.rho if isinstance(self._control, VelocityControl) else -math.inf
+        rho = self._control.rho
         infos = {
             a: {
                 "success": False,
@@ -317,21 +320,11 @@ class AutoTAMPParallelEnv(ParallelEnv):
         self.agents = self.possible_agents[:]
         self._clear_episode()
         self._static = self._observer.static_part(task)
-        if isinstance(self._control, VelocityControl):
-            self._control.start(task, self._new_world(), formula, inst.region_boxes())
-            self._potential = self._current_potential()
+        self._control.start(task, self._new_world(), formula)
+        self._potential = self._current_potential()
 
     def _new_world(self) -> World:
-        inst = self.instance
-        return World(
-            self.scenario.workspace,
-            [(o.name, o.box) for o in inst.obstacles],
-            self.scenario.radius,
-            self.task.starts,
-            vmax=inst.vmax,
-            dt=self.dt,
-            agent_names=self.possible_agents,
-        )
+        return self.scenario.build_world(self.task, dt=self.dt, agent_names=self.possible_agents)
 
     # --- stepping -------------------------------------------------------------
 
@@ -343,9 +336,21 @@ class AutoTAMPParallelEnv(ParallelEnv):
         """
         if self.task is None or self._done:
             raise RuntimeError("the episode is over (or never started): call reset()")
-        if isinstance(self._control, WaypointControl):
-            return self._step_waypoints(actions)
-        return self._step_velocity(actions)
+        ctl = self._control
+        by_index, general, rejected = self._sort_actions(actions)
+        result = ctl.step(by_index, general, rejected)
+        outcome = result.outcome
+        self._t, self._attempt = ctl.t, ctl.attempt
+        self._plans = ctl.plans
+        self._outcome = outcome
+        if result.final:
+            self._trajectories = outcome.trajectories
+        before, self._potential = self._potential, self._current_potential()
+        reward, terms = step_reward(
+            self.reward, ctl.continuous, before, self._potential, outcome.success, outcome.collided
+        )
+        self._feedback_lines = self._feedback_text(outcome) if result.final else []
+        return self._finish_step(result, reward, terms)
 
     def _sort_actions(self, actions: Any) -> tuple[dict[int, Any], list[str], dict[int, str]]:
         """Actions by agent index; general problems (unknown names); missing agents."""
@@ -372,72 +377,21 @@ class AutoTAMPParallelEnv(ParallelEnv):
                 missing[i] = "no action was given"
         return by_index, general, missing
 
-    def _step_waypoints(self, actions: Mapping[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
-        by_index, general, rejected = self._sort_actions(actions)
-        plans, outcome = self._control.run(
-            self.task, self.formula, self.possible_agents, by_index, rejected, self._new_world
-        )
-        for v in outcome.violations:
-            v[:0] = general
-        outcome.success = outcome.success and not general
-        self._attempt += 1
-        self._plans, self._trajectories, self._outcome = plans, outcome.trajectories, outcome
-        done = outcome.success or self._attempt >= self.max_attempts
-        self._feedback_lines = self._feedback_text(outcome)
-        return self._finish_step(outcome, plan_reward(outcome.success), done, False)
-
-    def _step_velocity(self, actions: Mapping[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
-        ctl = self._control
-        by_index, general, rejected = self._sort_actions(actions)
-        vel = ctl.read(self.possible_agents, by_index, rejected)
-        ctl.advance(vel)
-        self._t = ctl.t
-        step = ctl.judge(self.task, general, rejected)
-        done = step.terminated or step.truncated
-        outcome = ctl.outcome(step, self.formula, self.task, final=done)
-        before, self._potential = self._potential, self._current_potential()
-        reward, terms = velocity_reward(
-            self.reward, before, self._potential, step.success, step.collided
-        )
-        self._outcome = outcome
-        if done:
-            self._trajectories = outcome.trajectories
-        self._attempt = 1  # a velocity episode is one attempt
-        self._feedback_lines = self._feedback_text(outcome) if done else []
-        return self._finish_step(
-            outcome,
-            reward,
-            step.terminated,
-            step.truncated,
-            final=done,
-            terms=terms,
-            collided=step.collided,
-        )
-
     def _current_potential(self) -> float:
         ctl = self._control
-        margin = goal_margin(ctl.positions, self.task.goals, self.scenario.goal_tolerance)
-        return potential(ctl.parts, margin, self.scenario.workspace)
+        return task_potential(self.scenario, self.task, ctl.parts, ctl.positions)
 
     def _finish_step(
-        self,
-        outcome: Outcome,
-        reward: float,
-        terminated: bool,
-        truncated: bool,
-        *,
-        final: bool = True,
-        terms: dict[str, float] | None = None,
-        collided: bool | None = None,
+        self, result: StepResult, reward: float, terms: dict[str, float]
     ) -> tuple[dict, dict, dict, dict, dict]:
         """Per-robot results. ``info`` always has fixed-shape entries; a step that ends an
         attempt (``final``) adds the trajectory, plan, violations, failed task parts and
         state sequence."""
         agents = self.agents[:]
+        outcome, final = result.outcome, result.final
+        terminated, truncated = result.terminated, result.truncated
         done = terminated or truncated
-        if collided is None:
-            collided = any("collided with" in v for vs in outcome.violations for v in vs)
-        terms = terms or {"shaping": 0.0, "success": reward, "collision": 0.0}
+        collided = outcome.collided
         infos = {}
         for i, a in enumerate(agents):
             info: dict[str, Any] = {
@@ -474,16 +428,14 @@ class AutoTAMPParallelEnv(ParallelEnv):
         """The lines the next observation shows about a failed attempt (none after success)."""
         if outcome.success:
             return []
-        waypoints = isinstance(self._control, WaypointControl)
+        head, attempts_left = self._control.feedback_head()
         return feedback_lines(
             self.possible_agents,
             outcome.violations,
             outcome.task_failures,
-            head=attempt_head(self._attempt, self.max_attempts)
-            if waypoints
-            else episode_head(self._t),
+            head=head,
             full=self.feedback == "full",
-            attempts_left=self.max_attempts - self._attempt if waypoints else 0,
+            attempts_left=attempts_left,
         )
 
     def trajectories(self) -> list[np.ndarray]:
@@ -491,41 +443,22 @@ class AutoTAMPParallelEnv(ParallelEnv):
 
         Velocity mode: every sample up to now; waypoints: the last attempt's.
         """
-        if isinstance(self._control, VelocityControl) and self._control.world is not None:
-            return [tr.copy() for tr in self._control.trajectories()]
-        if self._trajectories is not None:
-            return [tr.copy() for tr in self._trajectories]
+        got = self._control.trajectories()
+        if got is not None:
+            return [tr.copy() for tr in got]
         return [np.array([[x, y, 0.0]]) for x, y in self.task.starts]
 
     @property
     def positions(self) -> np.ndarray:
         """Where the robots are now, ``(n, 2)`` (their starts in waypoints mode)."""
-        if isinstance(self._control, VelocityControl) and self._control.world is not None:
-            return self._control.positions.copy()
-        return np.array(self.task.starts, dtype=float)
+        return np.array(self._control.positions, dtype=float)
 
     def _observations(self) -> dict[str, Any]:
-        observer, task = self._observer, self.task
-        if isinstance(observer, DictObservation):
-            obs = observer.observe(self._static, self.positions, self._t, self.observe_text())
-        else:
-            ctl = self._control
-            velocity = isinstance(ctl, VelocityControl) and ctl.world is not None
-            n = self.scenario.n_agents
-            progress = ctl.progress.features() if velocity else None
-            if progress is None:
-                progress = np.zeros((n, feature_count(observer.dict_part.n_regions)))
-            horizon = self.scenario.plan_horizon(task)
-            obs = observer.observe(
-                self._static,
-                self.positions,
-                ctl.velocities() if velocity else np.zeros((n, 2)),
-                max(0.0, horizon - self._t) / self.scenario.horizon,
-                progress,
-                self.instance.vmax,
-            )
-            if len(obs) == 1:  # the joint observation, under every name
-                obs = obs * n
+        obs = self._observer.from_control(
+            self._static, self._control, self.task, self._t, self.observe_text
+        )
+        if len(obs) == 1 and self.scenario.n_agents > 1:  # the joint observation, every name
+            obs = obs * self.scenario.n_agents
         return dict(zip(self.possible_agents, obs, strict=True))
 
     def observe_text(self) -> str:
@@ -561,13 +494,11 @@ class AutoTAMPParallelEnv(ParallelEnv):
             raise RuntimeError("call reset() before render()")
         from autotamp_envs.render import draw_frame
 
-        trajectories = self._trajectories
-        if isinstance(self._control, VelocityControl) and self._control.world is not None:
-            trajectories = self._control.trajectories()
+        trajectories = self._control.trajectories()
         status = (
             None if self._outcome is None else ("success" if self._outcome.success else "failed")
         )
-        if isinstance(self._control, VelocityControl) and self.agents and status is not None:
+        if self._control.continuous and self.agents and status is not None:
             status = f"in progress, t={self._t:.1f} s"  # nothing has failed before the end
         positions = self.positions
         if trajectories is not None:  # show where the robots got to

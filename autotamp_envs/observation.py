@@ -86,6 +86,12 @@ class DictObservation:
             "obstacle_mask": (np.arange(self.n_obstacles) < len(inst.obstacles)).astype(np.int8),
         }
 
+    def from_control(
+        self, static: dict[str, np.ndarray], control: Any, task: Task, t: float, text: Any
+    ) -> list[dict[str, Any]]:
+        """The observations of the episode that ``control`` runs (``text()`` gives the text)."""
+        return self.observe(static, control.positions, t, text())
+
     def observe(
         self, static: dict[str, np.ndarray], positions: np.ndarray, t: float, text: str
     ) -> list[dict[str, Any]]:
@@ -124,6 +130,7 @@ class ArrayObservation:
         )
         self.space = spaces.Box(-2.0, 2.0, shape=(self.size,), dtype=np.float32)
         self._static: dict[int, np.ndarray] = {}
+        self._no_progress = np.zeros((n, feature_count(r)))
 
     def _points(self, p: np.ndarray) -> np.ndarray:
         return (np.asarray(p, dtype=float) - self.center) / self.scale
@@ -155,6 +162,21 @@ class ArrayObservation:
                 obstacles[:, :4].ravel(),
                 obstacles[:, 4],
             ]
+        )
+
+    def from_control(
+        self, static: np.ndarray, control: Any, task: Task, t: float, text: Any = None
+    ) -> list[np.ndarray]:
+        """The observations of the episode that ``control`` runs: its positions, velocities
+        and task progress (zero without one), the time left of ``task``."""
+        sc = self.scenario
+        progress = control.progress.features() if control.progress is not None else None
+        if progress is None:
+            progress = self._no_progress
+        inst = sc.instances[task.instance]
+        time_left = max(0.0, sc.plan_horizon(task) - t) / sc.horizon
+        return self.observe(
+            static, control.positions, control.velocities(), time_left, progress, inst.vmax
         )
 
     def observe(

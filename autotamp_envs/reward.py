@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -84,6 +85,28 @@ def potential(parts: Sequence[float], margin: float | None, workspace: Box) -> f
     if margin is not None:
         out += clip_robustness(margin, workspace) / diag
     return out
+
+
+def task_potential(
+    scenario: Any, task: Any, parts: Sequence[float], positions: np.ndarray
+) -> float:
+    """The potential of an episode's state: :func:`potential` of the task's parts'
+    robustness and the goal margin at ``positions`` (0 without parts: plans)."""
+    if not parts:
+        return 0.0
+    margin = goal_margin(positions, task.goals, scenario.goal_tolerance)
+    return potential(parts, margin, scenario.workspace)
+
+
+def step_reward(
+    kind: str, continuous: bool, before: float, after: float, success: bool, collided: bool
+) -> tuple[float, dict[str, float]]:
+    """One step's reward and its terms: a plan attempt's (``continuous`` False) or a
+    velocity step's."""
+    if not continuous:
+        r = plan_reward(success)
+        return r, {"shaping": 0.0, "success": r, "collision": 0.0}
+    return velocity_reward(kind, before, after, success, collided)
 
 
 def velocity_reward(

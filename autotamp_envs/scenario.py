@@ -16,6 +16,7 @@ import math
 import os
 import re
 import zlib
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cache, cached_property
 from importlib import resources
@@ -378,6 +379,24 @@ class Scenario:
             goals=goals,
             goal_regions=inst.goal_regions,
             time_limit=self.time_limit_for(inst, starts, goals),
+        )
+
+    def build_world(
+        self, task: Task, *, dt: float = 0.01, agent_names: Sequence[str] | None = None
+    ) -> Any:
+        """The pymunk world of ``task`` (its instance's walls, its starts): the one place
+        every user (environments, benchmarks) builds it."""
+        from autotamp_envs.sim import World
+
+        inst = self.instances[self.instance_index(task.instance)]
+        return World(
+            self.workspace,
+            [(o.name, o.box) for o in inst.obstacles],
+            self.radius,
+            task.starts,
+            vmax=inst.vmax,
+            dt=dt,
+            agent_names=agent_names,
         )
 
     def plan_horizon(self, task: Task) -> float:

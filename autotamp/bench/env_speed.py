@@ -92,7 +92,7 @@ def time_velocity_steps(
 
 def time_substeps(env: Any, repeats: int) -> float:
     """Seconds for one step's pymunk substeps (``Space.step`` alone) in this env's world."""
-    world = env._new_world()
+    world = env.scenario.build_world(env.task, dt=env.dt)
     t0 = time.perf_counter()
     for _ in range(repeats):
         for _ in range(env.substeps):

@@ -135,16 +135,9 @@ def run_case(
 def simulate_plan(sc: Any, case: Case, problem: Any, plans: list[np.ndarray]) -> dict[str, Any]:
     """Execute plans the way an environment step does and judge them with its checker."""
     from autotamp_envs.checker import check
-    from autotamp_envs.sim import World, execute_plans
+    from autotamp_envs.sim import execute_plans
 
-    inst = sc.instances[case.instance]
-    world = World(
-        sc.workspace,
-        [(o.name, o.box) for o in inst.obstacles],
-        sc.radius,
-        case.task.starts,
-        vmax=inst.vmax,
-    )
+    world = sc.build_world(case.task)
     trajectories = execute_plans(world, plans)
     outcome = check(
         sc, case.task, problem.formula, plans, trajectories, world.contacts, with_states=False

@@ -27,6 +27,7 @@ def test_reference_plan_succeeds(name: str, instance: int) -> None:
     assert all_violations(infos) == []
     for a, info in infos.items():
         assert info["success"] is True, info["task_failures"]
+        assert info["collided"] is False
         assert info["robustness"] > 0
         assert rewards[a] == 1.0 and terms[a] and not truncs[a]
         assert info["attempt"] == 1
@@ -59,6 +60,7 @@ def test_plan_through_a_wall_reports_that_wall(name: str) -> None:
     *_, infos = env.step(actions)
     info = infos["agent_0"]
     assert info["success"] is False
+    assert info["collided"] is True  # the checker's field, set from the contacts
     hits = [m for m in map(COLLISION.fullmatch, info["violations"]) if m]
     assert hits, info["violations"]
     first = hits[0]
@@ -186,3 +188,21 @@ def test_repeated_contacts_are_counted_not_listed() -> None:
         "collided with wall2 at t=0.50 (x=1.00, y=2.00), and 2 more time(s) later",
         "collided with agent_1 at t=1.00 (x=1.30, y=2.00)",
     ]
+
+
+def test_velocity_judging_reports_contacts_in_collided() -> None:
+    """judge_velocity: a contact is a violation, ends the episode and sets ``collided``."""
+    from autotamp_envs.checker import judge_velocity
+    from autotamp_envs.sim import Contact
+
+    env = autotamp_envs.parallel_env("HouseWorld1", control="velocity")
+    env.reset(seed=0)
+    sc, task = env.scenario, env.task
+    pos = np.array(task.starts, dtype=float)
+    quiet = judge_velocity(sc, task, -1.0, [], pos, 0.1, [], {})
+    assert not quiet.outcome.collided and not quiet.terminated and not quiet.truncated
+    hit = judge_velocity(sc, task, -1.0, [Contact(0.1, 0, "wall3", 1.0, 2.0)], pos, 0.1, [], {})
+    assert hit.outcome.collided and hit.terminated
+    assert hit.outcome.violations[0][0].startswith("collided with wall3")
+    late = judge_velocity(sc, task, -1.0, [], pos, sc.plan_horizon(task), [], {})
+    assert late.truncated and not late.outcome.collided
