@@ -50,6 +50,23 @@ def aec_env(name: str, **kwargs: Any) -> Any:
     return parallel_to_aec(parallel_env(name, **kwargs))
 
 
+def _make_vector(name: str, num_envs: int, **kwargs: Any) -> Any:
+    """The ids' vector entry point (:func:`autotamp_envs.vector.make_vector`)."""
+    from autotamp_envs.vector import make_vector
+
+    return make_vector(name, num_envs, **kwargs)
+
+
+def attach_vector_entry_points() -> None:
+    """Give every registered scenario's gym id its vector entry point."""
+    import gymnasium
+
+    for name in scenario_names():
+        spec = gymnasium.registry.get(env_id(name))
+        if spec is not None and spec.vector_entry_point is None:
+            spec.vector_entry_point = "autotamp_envs:_make_vector"
+
+
 def _make_gym(name: str, **kwargs: Any) -> CheckedEnv:
     """The Gymnasium id's entry point, with the passive checker applied here (see CheckedEnv)."""
     return CheckedEnv(AutoTAMPEnv(get_scenario(name), **kwargs))
@@ -74,3 +91,5 @@ __all__ = [
     "single_agent_names",
     "unregister_scenario",
 ]
+
+attach_vector_entry_points()

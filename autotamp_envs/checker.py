@@ -213,17 +213,18 @@ def judge_velocity(
         if contacts:
             v += contact_violations(contacts, i)
         violations.append(v)
-    goal_misses = [
-        goal_violation(
-            scenario, None if task.goals is None else task.goals[i], positions[i : i + 1]
-        )
-        for i in range(n)
+    tol = scenario.goal_tolerance
+    goals = task.goals or [None] * n
+    missed = [  # the goal test in numbers; its wording only where it is reported
+        g is not None and math.hypot(p[0] - g[0], p[1] - g[1]) > tol
+        for p, g in zip(positions, goals, strict=True)
     ]
-    success = is_success(robustness, [v + g for v, g in zip(violations, goal_misses, strict=True)])
+    success = robustness > 0 and not any(violations) and not any(missed)
     failed = any(violations)
     truncated = not (success or failed) and t >= scenario.plan_horizon(task) - 1e-9
     if (failed or truncated) and not success:
-        for v, g in zip(violations, goal_misses, strict=True):
-            v += g
+        for i, v in enumerate(violations):
+            if missed[i]:
+                v += goal_violation(scenario, goals[i], positions[i : i + 1])
     outcome = Outcome(success, robustness, violations, [], [], collided=bool(contacts))
     return Verdict(outcome, success or failed, truncated)

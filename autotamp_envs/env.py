@@ -268,14 +268,7 @@ class AutoTAMPParallelEnv(ParallelEnv):
         A reset that fails (bad options, unknown case) raises ``ValueError`` and
         leaves the env as it was: an episode in progress goes on.
         """
-        case = _case_key(options)
-        if case is not None:
-            task = self._case_task(case)
-        else:
-            idx = self.instance_choice
-            if idx is None:
-                idx = int(rng.integers(len(self.scenario.instances)))
-            task = self.scenario.default_task(idx, rng)
+        task = self.draw_task(rng, options)
         self._start(task)
         # The fixed-shape entries of every step's info, so vector envs see the same keys.
         rho = self._control.rho
@@ -297,6 +290,17 @@ class AutoTAMPParallelEnv(ParallelEnv):
         if self.render_mode == "human":
             self.render()
         return obs, infos
+
+    def draw_task(self, rng: np.random.Generator, options: dict[str, Any] | None) -> Task:
+        """The task of a reset: dataset case ``options["case"]``, else a default task
+        drawn from ``rng`` (on the fixed instance, or one drawn first)."""
+        case = _case_key(options)
+        if case is not None:
+            return self._case_task(case)
+        idx = self.instance_choice
+        if idx is None:
+            idx = int(rng.integers(len(self.scenario.instances)))
+        return self.scenario.default_task(idx, rng)
 
     def _case_task(self, case: int | str) -> Task:
         from autotamp_envs import dataset

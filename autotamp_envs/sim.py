@@ -25,6 +25,13 @@ import pymunk
 from autotamp_envs.routes import Box
 
 ROBOT, WALL = 1, 2
+
+try:  # chipmunk's own step (see World._space_step)
+    from pymunk._chipmunk import lib as _lib
+
+    _CP_STEP = _lib.cpSpaceStep
+except (ImportError, AttributeError):  # pragma: no cover - another pymunk build
+    _CP_STEP = None
 BOUNDARY_NAME = "workspace boundary"
 
 
@@ -90,10 +97,45 @@ class World:
             self.bodies.append(body)
             self._agent_of[shape] = i
         self._touching = [0] * len(self.bodies)
+        self._last: np.ndarray | None = None  # positions after the last advance
+        self._steps: dict[int, np.ndarray] = {}
         self._commands = [(0.0, 0.0)] * len(self.bodies)
         self._steered = [False] * len(self.bodies)  # velocity_func attached (while touching)
         space.on_collision(ROBOT, WALL, begin=self._robot_wall, separate=self._separate)
         space.on_collision(ROBOT, ROBOT, begin=self._robot_robot, separate=self._separate)
+
+    def _space_step(self, dt: float) -> None:
+        """``Space.step(dt)``; chipmunk's step called directly when nothing is queued.
+
+        pymunk's ``Space.step`` checks new bodies and runs queued additions,
+        removals and post-step callbacks around chipmunk's ``cpSpaceStep``; a
+        world whose shapes never change has none of them after the first
+        step, and that wrapper costs about twice the step itself. The physics
+        is the same call either way.
+        """
+        space = self.space
+        if _CP_STEP is None or (
+            space._bodies_to_check
+            or space._add_later
+            or space._remove_later
+            or space._post_step_callbacks
+            or space.threaded
+        ):
+            space.step(dt)
+            return
+        space._locked = True
+        try:
+            _CP_STEP(space._space, dt)
+        finally:
+            space._locked = False
+        if space._add_later or space._remove_later or space._post_step_callbacks:
+            space.add(*space._add_later)  # queued by a callback: finish as pymunk does
+            space._add_later.clear()
+            while space._remove_later:
+                space._remove(space._remove_later.popitem()[0])
+            for key in list(space._post_step_callbacks):
+                space._post_step_callbacks[key](space)
+            space._post_step_callbacks.clear()
 
     def _add_static(self, shape: pymunk.Shape, name: str) -> None:
         shape.collision_type = WALL
@@ -135,7 +177,8 @@ class World:
         self._apply(self._capped(velocities))
         # Contacts found during this step are stamped with its end time.
         self.t += self.dt
-        self.space.step(self.dt)
+        self._space_step(self.dt)
+        self._last = None
 
     def advance(self, velocities: np.ndarray, substeps: int) -> np.ndarray:
         """``substeps`` steps of :meth:`step` with one command; positions after each, ``(k, n, 2)``.
@@ -147,16 +190,16 @@ class World:
         that line instead of from each body.
         """
         commands = self._capped(velocities)
-        bodies, space, dt = self.bodies, self.space, self.dt
+        bodies, dt = self.bodies, self.dt
         free = not (any(self._touching) or any(self._steered))
-        start = self.positions if free else None
+        start = self._last if free and self._last is not None else self.positions
         n_contacts = len(self.contacts)
         out = np.empty((substeps, len(bodies), 2))
         for k in range(substeps):
             if k == 0 or not free:
                 self._apply(commands)
             self.t += dt
-            space.step(dt)
+            self._space_step(dt)
             if not free:
                 out[k] = [b.position for b in bodies]
             elif len(self.contacts) != n_contacts or any(self._touching):
@@ -166,13 +209,16 @@ class World:
         if free:
             out[:] = self._straight(start, commands, substeps)
             out[-1] = self.positions
+        self._last = out[-1].copy()  # where the bodies are: the next call starts there
         return out
 
     def _straight(
         self, start: np.ndarray, commands: list[tuple[float, float]], k: int
     ) -> np.ndarray:
         """Positions after 1..k steps of free motion at the commands, ``(k, n, 2)``."""
-        steps = np.arange(1, k + 1)[:, None, None] * self.dt
+        steps = self._steps.get(k)
+        if steps is None:
+            steps = self._steps[k] = np.arange(1, k + 1)[:, None, None] * self.dt
         return start[None] + steps * np.asarray(commands)[None]
 
     def _capped(self, velocities: np.ndarray) -> list[tuple[float, float]]:

@@ -169,19 +169,7 @@ class Progress:
         start_idx = np.where(had_gap, last_out + 1, 0)
         self.stay_start[began] = times[np.minimum(start_idx[began], k - 1)]
         self.inside = now
-        for j, ob in enumerate(self.obligations):
-            # An any-robot obligation is the same for every robot: all rows share it.
-            for i in range(self.n_agents) if ob.per_agent else [None]:
-                rows = slice(None) if i is None else i
-                p = holds(ob.premise, ins, self.names, i)
-                q = holds(ob.response, ins, self.names, i)
-                if q.any():
-                    last_q = k - 1 - q[::-1].argmax()
-                    later = p[last_q + 1 :]
-                    since = times[last_q + 1 + later.argmax()] if later.any() else np.nan
-                    self.pending[rows, j] = since
-                elif np.isnan(self.pending[0 if i is None else i, j]) and p.any():
-                    self.pending[rows, j] = times[p.argmax()]
+        update_obligations(self.pending, self.obligations, ins, times, self.names, self.n_agents)
         self.t = float(times[-1])
 
     def features(self) -> np.ndarray:
@@ -196,6 +184,122 @@ class Progress:
         region[..., 3] = (t - self.last) / h * seen
         region[..., 4] = (t - self.stay_start) / h * self.inside
         obl = out[:, self._split :].reshape(self.n_agents, MAX_OBLIGATIONS, 2)
+        pend = ~np.isnan(self.pending)
+        obl[..., 0] = np.minimum((t - np.where(pend, self.pending, t)) / self._deadlines, 2.0)
+        obl[..., 1] = pend
+        return out.astype(np.float32)
+
+
+def update_obligations(
+    pending: np.ndarray,
+    obs: Sequence[Obligation],
+    ins: np.ndarray,
+    times: np.ndarray,
+    names: Mapping[str, int],
+    n_agents: int,
+) -> None:
+    """Update ``pending`` ``(n, slots)`` (since when each deadline runs, or nan) from the
+    inside flags ``(k, n, regions)`` of new samples at ``times``."""
+    k = len(times)
+    for j, ob in enumerate(obs):
+        # An any-robot obligation is the same for every robot: all rows share it.
+        for i in range(n_agents) if ob.per_agent else [None]:
+            rows = slice(None) if i is None else i
+            p = holds(ob.premise, ins, names, i)
+            q = holds(ob.response, ins, names, i)
+            if q.any():
+                last_q = k - 1 - q[::-1].argmax()
+                later = p[last_q + 1 :]
+                since = times[last_q + 1 + later.argmax()] if later.any() else np.nan
+                pending[rows, j] = since
+            elif np.isnan(pending[0 if i is None else i, j]) and p.any():
+                pending[rows, j] = times[p.argmax()]
+
+
+class BatchProgress:
+    """:class:`Progress` of ``N`` episodes at once (a leading env axis), for the vector env.
+
+    Every env shares the regions, the formula's obligations and the horizon; the
+    arithmetic is the single :class:`Progress`'s, so the features are the same.
+    """
+
+    def __init__(self, template: Progress, num_envs: int) -> None:
+        self.t0 = template
+        self.boxes, self.names, self.n_agents = template.boxes, template.names, template.n_agents
+        self.horizon, self.obligations = template.horizon, template.obligations
+        shape = (num_envs, self.n_agents, len(self.boxes))
+        self.inside = np.zeros(shape, dtype=bool)
+        self.visited = np.zeros(shape, dtype=bool)
+        self.first = np.zeros(shape)
+        self.last = np.zeros(shape)
+        self.stay_start = np.zeros(shape)
+        self.pending = np.full((num_envs, self.n_agents, MAX_OBLIGATIONS), np.nan)
+        self.t = np.zeros(num_envs)
+        self._deadlines = template._deadlines
+        self._split = template._split
+        self._out = np.zeros((num_envs, self.n_agents, feature_count(len(self.boxes))))
+
+    def restart(self, idx: np.ndarray) -> None:
+        """Episodes ``idx`` begin: nothing visited, nothing pending."""
+        for a in (self.inside, self.visited):
+            a[idx] = False
+        for a in (self.first, self.last, self.stay_start):
+            a[idx] = 0.0
+        self.pending[idx] = np.nan
+        self.t[idx] = 0.0
+
+    def update(self, idx: np.ndarray, xy: np.ndarray, times: np.ndarray) -> None:
+        """New samples of episodes ``idx``: positions ``(k, m, n, 2)`` at ``times`` ``(k, m)``."""
+        x, y = xy[..., 0:1], xy[..., 1:2]
+        b = self.boxes
+        ins = (x > b[:, 0]) & (x < b[:, 1]) & (y > b[:, 2]) & (y < b[:, 3])  # (k, m, n, R)
+        k = len(times)
+        tt = np.broadcast_to(times[:, :, None, None], ins.shape)
+
+        def at(index: np.ndarray) -> np.ndarray:
+            return np.take_along_axis(tt, index[None], 0)[0]
+
+        visited, inside = self.visited[idx], self.inside[idx]
+        first, last, stay = self.first[idx], self.last[idx], self.stay_start[idx]
+        any_in = ins.any(axis=0)
+        new = any_in & ~visited
+        first[new] = at(ins.argmax(axis=0))[new]
+        last[any_in] = at(k - 1 - ins[::-1].argmax(axis=0))[any_in]
+        visited |= any_in
+        now = ins[-1]
+        outside = ~ins
+        had_gap = outside.any(axis=0)
+        last_out = k - 1 - outside[::-1].argmax(axis=0)
+        began = now & (had_gap | ~inside)
+        start_idx = np.where(had_gap, last_out + 1, 0)
+        stay[began] = at(np.minimum(start_idx, k - 1))[began]
+        self.visited[idx], self.inside[idx] = visited, now
+        self.first[idx], self.last[idx], self.stay_start[idx] = first, last, stay
+        if self.obligations:
+            for m, e in enumerate(idx):
+                update_obligations(
+                    self.pending[e],
+                    self.obligations,
+                    ins[:, m],
+                    times[:, m],
+                    self.names,
+                    self.n_agents,
+                )
+        self.t[idx] = times[-1]
+
+    def features(self) -> np.ndarray:
+        """``(N, n, features)`` float32, as :meth:`Progress.features` per env."""
+        h, t = self.horizon, self.t[:, None, None]
+        out = self._out
+        n_env = len(out)
+        region = out[:, :, : self._split].reshape(n_env, self.n_agents, -1, len(REGION_FEATURES))
+        seen = self.visited
+        region[..., 0] = self.inside
+        region[..., 1] = seen
+        region[..., 2] = (t - self.first) / h * seen
+        region[..., 3] = (t - self.last) / h * seen
+        region[..., 4] = (t - self.stay_start) / h * self.inside
+        obl = out[:, :, self._split :].reshape(n_env, self.n_agents, MAX_OBLIGATIONS, 2)
         pend = ~np.isnan(self.pending)
         obl[..., 0] = np.minimum((t - np.where(pend, self.pending, t)) / self._deadlines, 2.0)
         obl[..., 1] = pend

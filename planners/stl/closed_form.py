@@ -622,7 +622,7 @@ class ClosedMonitor:
         self.first_static: list[tuple[Formula, int | None]] = []
         self.first_values: list[float] = []
         parts = [formulas] if isinstance(formulas, Formula) else list(formulas)
-        self.tops: list[Callable[[], float] | None] = []
+        self.tops: list[tuple | None] = []
         for f in parts:
             engines, statics = len(self.engines), len(self.first_static)
             try:
@@ -643,19 +643,25 @@ class ClosedMonitor:
             self._static_memo[id(node)] = got
         return got
 
-    def _top(self, node: Formula, bound: int | None) -> Callable[[], float]:
+    def _top(self, node: Formula, bound: int | None) -> tuple:
+        """The Boolean structure above the engines: ``("static", i)``, ``("engine", i)``
+        or ``("bool", node, children)``."""
         if self.is_static(node):
-            at = len(self.first_static)
             self.first_static.append((node, bound))
-            return lambda: self.first_values[at]
+            return ("static", len(self.first_static) - 1)
         if _is_temporal(node):
-            engine = self._engine(node, bound)
-            self.engines.append(engine)
-            return engine.value
+            self.engines.append(self._engine(node, bound))
+            return ("engine", len(self.engines) - 1)
         if not isinstance(node, (Not, And, Or, Implies, Equiv, EachAgent)):
             raise Unsupported(f"no closed form for {type(node).__name__}")
-        fns = [self._top(c, b) for c, b in _kids(node, bound, self.n_agents)]
-        return lambda: _combine_float(node, [f() for f in fns])
+        return ("bool", node, [self._top(c, b) for c, b in _kids(node, bound, self.n_agents)])
+
+    def _value(self, top: tuple) -> float:
+        if top[0] == "static":
+            return self.first_values[top[1]]
+        if top[0] == "engine":
+            return self.engines[top[1]].value()
+        return _combine_float(top[1], [self._value(c) for c in top[2]])
 
     def _engine(self, node: Formula, bound: int | None) -> Any:
         kids = _kids(node, bound, self.n_agents)
@@ -686,7 +692,117 @@ class ClosedMonitor:
                 e.run(len(times))
             else:
                 e.run(times)
-        return [math.nan if top is None else float(top()) for top in self.tops]
+        return [math.nan if top is None else float(self._value(top)) for top in self.tops]
 
 
-__all__ = ["ClosedMonitor", "Unsupported"]
+def _combine_array(node: Formula, kids: list[np.ndarray]) -> np.ndarray:
+    """A Boolean node's values from its operands' (arrays over episodes)."""
+    if isinstance(node, Not):
+        return -kids[0]
+    if isinstance(node, (And, EachAgent, Or)):
+        return (np.maximum if isinstance(node, Or) else np.minimum).reduce(kids)
+    left, right = kids
+    imp = np.maximum(-left, right)
+    return imp if isinstance(node, Implies) else np.minimum(imp, np.maximum(left, -right))
+
+
+class BatchMonitor:
+    """:class:`ClosedMonitor` of ``num_envs`` episodes of the same formulas and regions at
+    once: every value an array over the episodes, the generated code run on arrays.
+
+    ``update(idx, xs, ys, times, fresh)`` takes the new samples of episodes ``idx``
+    (``(k, m)`` arrays per robot, times ``(k, m)``); ``fresh`` starts those
+    episodes with these samples. It gives ``(parts, m)`` values, equal to one
+    :class:`ClosedMonitor` per episode. Raises :class:`Unsupported` for formulas
+    that need the windowed engine or the general monitor.
+    """
+
+    def __init__(
+        self, formulas: Sequence[Formula], boxes: dict[str, Box], n_agents: int, num_envs: int
+    ) -> None:
+        mon = ClosedMonitor(list(formulas), boxes, n_agents)
+        if any(t is None for t in mon.tops) or not all(
+            isinstance(e, (_PolyEngine, _RunningEngine)) for e in mon.engines
+        ):
+            raise Unsupported("windows inside operators have no batched form")
+        self.mon, self.num_envs = mon, num_envs
+        self.first_values = np.zeros((len(mon.first_static), num_envs))
+        self.state: list[list[np.ndarray]] = []
+        for e in mon.engines:
+            if isinstance(e, _PolyEngine):
+                self.state.append([np.zeros(num_envs) for _ in range(e.size)])
+            else:
+                self.state.append([np.zeros(num_envs), np.zeros(num_envs), np.zeros(num_envs)])
+
+    def update(
+        self,
+        idx: np.ndarray,
+        xs: list[np.ndarray],
+        ys: list[np.ndarray],
+        times: np.ndarray,
+        fresh: bool,
+    ) -> np.ndarray:
+        mon = self.mon
+        st = mon.static
+        st.load(xs, ys)
+        if fresh:
+            for i, (n, b) in enumerate(mon.first_static):
+                self.first_values[i, idx] = st.value(n, b)[0]
+        values: list[np.ndarray] = []
+        for e, state in zip(mon.engines, self.state, strict=True):
+            if isinstance(e, _PolyEngine):
+                values.append(self._poly(e, state, idx, fresh))
+            else:
+                values.append(self._running(e, state, idx, times, fresh))
+        return np.array([self._value(top, idx, values) for top in mon.tops])
+
+    def _poly(self, e: _PolyEngine, state: list, idx: np.ndarray, fresh: bool) -> np.ndarray:
+        st = self.mon.static
+        cols = [st.value(*e.static_leaves[key]) for key in e.leaf_keys]
+        cur = [s[idx] for s in state]
+        first, step = e.first[True], e.step[True]
+        for j in range(len(cols[0]) if cols else 1):
+            q = [c[j] for c in cols]
+            cur = first(*q) if fresh and j == 0 else step(*cur, *q)
+        for s, v in zip(state, cur, strict=True):
+            s[idx] = v
+        live = [state[i][idx] for i in e.live]
+        return np.maximum.reduce(live) if live else np.full(len(idx), -INF)
+
+    def _running(
+        self, e: _RunningEngine, state: list, idx: np.ndarray, times: np.ndarray, fresh: bool
+    ) -> np.ndarray:
+        best, phimin, t0 = state
+        if fresh:
+            best[idx] = INF if isinstance(e.node, Globally) else -INF
+            phimin[idx] = INF
+            t0[idx] = times[0]
+        iv = e.node.interval  # type: ignore[attr-defined]
+        start = t0[idx]
+        inside = (times >= start + iv.start - TIME_TOL) & (times <= start + iv.end + TIME_TOL)
+        vals = [self.mon.static.value(c, b) for c, b in e.kids]
+        b = best[idx]
+        if isinstance(e.node, Until):
+            phi, psi = vals
+            pm = phimin[idx]
+            mins = np.minimum.accumulate(np.minimum(phi, pm), axis=0)
+            before = np.concatenate([pm[None], mins[:-1]])
+            terms = np.where(inside, np.minimum(psi, before), -INF)
+            b = np.maximum(b, terms.max(axis=0))
+            phimin[idx] = mins[-1]
+        elif isinstance(e.node, Finally):
+            b = np.maximum(b, np.where(inside, vals[0], -INF).max(axis=0))
+        else:
+            b = np.minimum(b, np.where(inside, vals[0], INF).min(axis=0))
+        best[idx] = b
+        return b
+
+    def _value(self, top: tuple, idx: np.ndarray, values: list[np.ndarray]) -> np.ndarray:
+        if top[0] == "static":
+            return self.first_values[top[1], idx]
+        if top[0] == "engine":
+            return values[top[1]]
+        return _combine_array(top[1], [self._value(c, idx, values) for c in top[2]])
+
+
+__all__ = ["BatchMonitor", "ClosedMonitor", "Unsupported"]
