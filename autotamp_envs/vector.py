@@ -475,4 +475,4 @@ class VelocityVectorEnv(VectorEnv):
         return shared.astype(np.float32)
 
     def close_extras(self, **kwargs: Any) -> None:
-        self.worlds = [None] * self.num_envs
+        self.worlds = []  # the pymunk spaces go with them
