@@ -195,20 +195,27 @@ class World:
         start = self._last if free and self._last is not None else self.positions
         n_contacts = len(self.contacts)
         out = np.empty((substeps, len(bodies), 2))
-        for k in range(substeps):
-            if k == 0 or not free:
-                self._apply(commands)
+        k = 0
+        if free:
+            self._apply(commands)
+            contacts, touching, step = self.contacts, self._touching, self._space_step
+            while k < substeps:
+                self.t += dt
+                step(dt)
+                k += 1
+                if len(contacts) != n_contacts or any(touching):
+                    break  # a contact began: read the bodies from here on
+            else:
+                out[:] = self._straight(start, commands, substeps)
+                out[-1] = self.positions
+            if k < substeps or len(contacts) != n_contacts or any(touching):
+                out[:k] = self._straight(start, commands, k)
+                out[k - 1] = [b.position for b in bodies]
+        for j in range(k, substeps):  # in contact: commands through the velocity phase
+            self._apply(commands)
             self.t += dt
             self._space_step(dt)
-            if not free:
-                out[k] = [b.position for b in bodies]
-            elif len(self.contacts) != n_contacts or any(self._touching):
-                free = False  # a contact began: read the bodies from here on
-                out[: k + 1] = self._straight(start, commands, k + 1)
-                out[k] = [b.position for b in bodies]
-        if free:
-            out[:] = self._straight(start, commands, substeps)
-            out[-1] = self.positions
+            out[j] = [b.position for b in bodies]
         self._last = out[-1].copy()  # where the bodies are: the next call starts there
         return out
 

@@ -132,6 +132,8 @@ class VelocityVectorEnv(VectorEnv):
         self.vmax = np.ones(N)
         self.time_left_of = np.zeros(N)  # plan horizon per env
         self.goals: list[Any] = [None] * N
+        self.goal_points: list[list[tuple[int, float, float]]] = [[] for _ in range(N)]
+        self._has_goals = False
         self.group_of: list[Any] = [None] * N
         self.single_monitors: list[Any] = [None] * N
         self._groups: dict[tuple[int, str], _Group] = {}
@@ -175,6 +177,10 @@ class VelocityVectorEnv(VectorEnv):
         self.vmax[e] = inst.vmax
         self.time_left_of[e] = sc.plan_horizon(task)
         self.goals[e] = task.goals
+        self.goal_points[e] = [
+            (i, float(g[0]), float(g[1])) for i, g in enumerate(task.goals or []) if g is not None
+        ]
+        self._has_goals = any(self.goal_points)
         key = (task.instance, task.formula)
         group = self._groups.get(key)
         if group is None:
@@ -233,14 +239,15 @@ class VelocityVectorEnv(VectorEnv):
             for row in parts:  # summed in order, as the single env's sum()
                 total = total + row
             out[sel] = total / (len(parts) * diag)
+        if not self._has_goals:
+            return out
+        positions = self.positions[idx].tolist()
         for m, e in enumerate(idx.tolist()):
-            goals = self.goals[e]
-            if goals is not None and not all(g is None for g in goals):
-                pos = self.positions[e].tolist()
+            goals = self.goal_points[e]
+            if goals:
+                pos = positions[m]
                 margin = min(
-                    tol - math.hypot(p[0] - g[0], p[1] - g[1])
-                    for p, g in zip(pos, goals, strict=True)
-                    if g is not None
+                    tol - math.hypot(pos[i][0] - gx, pos[i][1] - gy) for i, gx, gy in goals
                 )
                 out[m] += min(max(margin, -diag), diag) / diag
         return out

@@ -10,15 +10,21 @@ Figures, all measured in one run (docs/environments.md and docs/rl.md record the
 * step-time flatness: the median step time over the last 50 steps of the
   longest episode against the first 50 (the online robustness should keep a
   step's cost independent of the episode's length);
-* ``gymnasium.vector.AsyncVectorEnv`` with 2 workers on the gym id (array
-  observation, random commands): environment steps per second;
+* the native vector env (``gym.make_vec(id, num_envs=64,
+  vectorization_mode="vector_entry_point")``, array observation, zero
+  commands) for HouseWorld1 and Wall: environment steps per second, beside
+  the pymunk floor (64 worlds of the scenario, the substeps of a step each,
+  ``Space.step`` alone, as env steps per second);
 * MPE2's ``simple_v3`` (1 agent) and ``simple_spread_v4`` (3 agents) with zero
   continuous commands, when ``mpe2`` is installed (``pip install mpe2``, for
   this comparison only);
 * one ``control="waypoints"`` step of a 4-robot Wall episode (the reference
   plan: simulate, check, observe).
 
-Everything runs without rendering, in this process (the vector env in 2 more).
+Everything runs without rendering, in this process. The targets (printed with
+each figure): a velocity step no slower than MPE2 ``simple_v3``'s and than 4x
+its own pymunk substeps, flatness at most 1.1, and the vector env at least
+20,000 env steps per second at N = 64.
 """
 
 from __future__ import annotations
@@ -100,21 +106,38 @@ def time_substeps(env: Any, repeats: int) -> float:
     return (time.perf_counter() - t0) / repeats
 
 
-def time_vector(scenario: str, steps: int, seed: int, workers: int = 2) -> dict[str, float]:
-    """``AsyncVectorEnv`` of ``workers`` copies of the gym id: environment steps per second."""
+def time_vector(scenario: str, steps: int, seed: int, num_envs: int = 64) -> dict[str, float]:
+    """The native vector env, zero commands (resets included): env steps per second; and
+    the pymunk floor: ``num_envs`` worlds, each step's substeps of ``Space.step`` alone."""
     import gymnasium as gym
 
-    env_id = autotamp_envs.env_id(scenario)
-    make = [lambda: gym.make(env_id, control="velocity", observation="array")] * workers
-    venv = gym.vector.AsyncVectorEnv(make)
+    venv = gym.make_vec(
+        autotamp_envs.env_id(scenario),
+        num_envs=num_envs,
+        vectorization_mode="vector_entry_point",
+        control="velocity",
+        observation="array",
+    )
     venv.reset(seed=seed)
-    venv.action_space.seed(seed)
+    zeros = np.zeros(venv.action_space.shape, dtype=np.float32)
     t0 = time.perf_counter()
     for _ in range(steps):
-        venv.step(venv.action_space.sample())
+        venv.step(zeros)
     total = time.perf_counter() - t0
+    inner = venv.unwrapped
+    worlds = [inner.scenario.build_world(task, dt=inner.dt) for task in inner.tasks]
     venv.close()
-    return {"env_steps_per_s": steps * workers / total, "workers": workers}
+    t0 = time.perf_counter()
+    for _ in range(max(1, steps // 4)):
+        for w in worlds:
+            for _ in range(inner.substeps):
+                w.space.step(inner.dt)
+    floor = (time.perf_counter() - t0) / (max(1, steps // 4) * num_envs)
+    return {
+        "env_steps_per_s": steps * num_envs / total,
+        "num_envs": num_envs,
+        "floor_env_steps_per_s": 1.0 / floor,
+    }
 
 
 def time_mpe2(steps: int, seed: int) -> dict[str, float] | None:
@@ -148,44 +171,79 @@ def main(argv: list[str] | None = None) -> int:
         help="scenarios for the velocity figures (default: all six)",
     )
     parser.add_argument("--velocity-steps", type=int, default=1000, help="per scenario and mode")
-    parser.add_argument("--vector-steps", type=int, default=500, help="0 to leave it out")
+    parser.add_argument("--vector-steps", type=int, default=300, help="0 to leave it out")
+    parser.add_argument("--vector-envs", type=int, default=64, help="N of the vector env")
+    parser.add_argument(
+        "--vector-scenario",
+        nargs="+",
+        default=["HouseWorld1", "Wall"],
+        choices=list(autotamp_envs.scenario_names()),
+        help="scenarios for the vector figures",
+    )
     parser.add_argument("--repeats", type=int, default=20, help="Wall waypoint steps to time")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args(argv)
     if args.repeats < 1 or args.velocity_steps < 1 or args.vector_steps < 0:
         parser.error("--repeats and --velocity-steps must be at least 1, --vector-steps >= 0")
+    if args.vector_envs < 1:
+        parser.error("--vector-envs must be at least 1")
     mpe = time_mpe2(max(args.velocity_steps, 500), args.seed)
-    rows = {}
-    for name in args.scenario:
-        rows[name] = {
+    rows = {
+        name: {
             obs: time_velocity_steps(name, args.velocity_steps, args.seed, obs)
             for obs in ("dict", "array")
         }
-        if args.vector_steps:
-            rows[name]["async2"] = time_vector(name, args.vector_steps, args.seed)
+        for name in args.scenario
+    }
+    vectors = {
+        name: time_vector(name, args.vector_steps, args.seed, args.vector_envs)
+        for name in (args.vector_scenario if args.vector_steps else [])
+    }
     way = time_waypoint_step("Wall", args.repeats, args.seed)
     if args.json:
-        print(json.dumps({"velocity": rows, "mpe2": mpe, "waypoints_step": way}))
+        print(json.dumps({"velocity": rows, "vector": vectors, "mpe2": mpe, "waypoints_step": way}))
         return 0
-    print("velocity steps, zero commands (us/step; flatness = last 50 / first 50 steps):")
+    peer = None if mpe is None else mpe["simple_v3"]
+
+    def mark(ok: bool) -> str:
+        return "ok" if ok else "MISSED"
+
+    print(
+        "velocity steps, zero commands (us/step; substeps: the step's own pymunk Space.step "
+        "calls; flat = last 50 / first 50 steps of the longest episode):"
+    )
+    print(
+        f"  {'scenario':15s} {'dict':>7s} {'array':>7s} {'substeps':>8s} {'ratio':>6s} "
+        f"{'flat':>5s}  targets (<= simple_v3, <= 4x substeps, flat <= 1.1)"
+    )
     for name, r in rows.items():
         d, a = r["dict"], r["array"]
-        line = (
-            f"  {name:15s} dict {d['per_step_s'] * 1e6:7.0f} us ({d['steps_per_s']:6.0f}/s, "
-            f"flat {d['flatness']:.2f})  array {a['per_step_s'] * 1e6:7.0f} us "
-            f"(flat {a['flatness']:.2f})  pymunk substeps {d['substeps_s'] * 1e6:5.0f} us "
-            f"(step = {d['per_step_s'] / d['substeps_s']:.0f}x)"
+        ratio = d["per_step_s"] / d["substeps_s"]
+        flat = max(d["flatness"], a["flatness"])
+        checks = [
+            "n/a" if peer is None else mark(max(d["per_step_s"], a["per_step_s"]) <= peer),
+            mark(ratio <= 4),
+            mark(flat <= 1.1)
+            if d["episode_steps"] >= 100
+            else f"({d['episode_steps']}-step episodes)",
+        ]
+        print(
+            f"  {name:15s} {d['per_step_s'] * 1e6:7.0f} {a['per_step_s'] * 1e6:7.0f} "
+            f"{d['substeps_s'] * 1e6:8.0f} {ratio:5.0f}x {flat:5.2f}  {', '.join(checks)}"
         )
-        if "async2" in r:
-            line += f"  AsyncVectorEnv(2) {r['async2']['env_steps_per_s']:6.0f} steps/s"
-        print(line)
     if mpe is None:
         print("MPE2: not installed (pip install mpe2 to compare)")
     else:
         print(
             f"MPE2 zero commands: simple_v3 {mpe['simple_v3'] * 1e6:.0f} us/step, "
             f"simple_spread_v4 {mpe['simple_spread_v4'] * 1e6:.0f} us/step"
+        )
+    for name, v in vectors.items():
+        print(
+            f"native vector env, N={v['num_envs']}, {name}: {v['env_steps_per_s']:,.0f} env "
+            f"steps/s (pymunk floor {v['floor_env_steps_per_s']:,.0f}); target 20,000: "
+            f"{mark(v['env_steps_per_s'] >= 20_000)}"
         )
     print(
         f"Wall: one waypoints step ({way['agents']} robots, {way['samples_per_agent']} samples "

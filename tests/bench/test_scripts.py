@@ -34,12 +34,17 @@ def test_random_velocity_example(capsys) -> None:
 
 def test_bench_env_main(capsys) -> None:
     args = ["--scenario", "Wall", "--repeats", "2", "--velocity-steps", "120"]
-    assert bench.main([*args, "--vector-steps", "20", "--json"]) == 0
+    vector = ["--vector-steps", "20", "--vector-envs", "4", "--vector-scenario", "Wall"]
+    assert bench.main([*args, *vector, "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["waypoints_step"]["agents"] == 4 and out["waypoints_step"]["success_rate"] == 1.0
     wall = out["velocity"]["Wall"]
     assert wall["dict"]["steps"] == 120 and wall["array"]["per_step_s"] > 0
     assert wall["dict"]["episode_steps"] == 50  # the 5 s limit at 0.1 s steps
-    assert wall["async2"]["env_steps_per_s"] > 0 and wall["dict"]["substeps_s"] > 0
+    assert wall["dict"]["substeps_s"] > 0
+    vec = out["vector"]["Wall"]
+    assert vec["num_envs"] == 4 and vec["env_steps_per_s"] > 0
+    assert vec["floor_env_steps_per_s"] > vec["env_steps_per_s"]  # the floor is only physics
     assert bench.main([*args, "--vector-steps", "0"]) == 0
-    assert "velocity steps, zero commands" in capsys.readouterr().out
+    text = capsys.readouterr().out
+    assert "velocity steps, zero commands" in text and "native vector env" not in text
