@@ -267,6 +267,22 @@ class VelocityVectorEnv(VectorEnv):
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset every env, or (Gymnasium 1.x) only those of ``options["reset_mask"]``: the
+        others keep their episodes and their current observations."""
+        options = dict(options or {})
+        mask = options.pop("reset_mask", None)
+        if mask is None:
+            envs = range(self.num_envs)
+        else:
+            mask = np.asarray(mask)
+            if mask.shape != (self.num_envs,) or mask.dtype != np.bool_:
+                raise ValueError(
+                    f"reset_mask must be a bool array of shape ({self.num_envs},), got "
+                    f"{mask.dtype} {mask.shape}"
+                )
+            envs = np.flatnonzero(mask).tolist()
+        if any(t is None for t in self.tasks):  # the first reset starts every env
+            envs = range(self.num_envs)
         if seed is not None or self.tasks[0] is None:
             seeds = (
                 seed
@@ -275,11 +291,12 @@ class VelocityVectorEnv(VectorEnv):
             )
             if len(seeds) != self.num_envs:
                 raise ValueError(f"got {len(seeds)} seeds for {self.num_envs} envs")
-            self.rngs = [seeding.np_random(s)[0] for s in seeds]
+            for e in range(self.num_envs) if self.tasks[0] is None else envs:
+                self.rngs[e] = seeding.np_random(seeds[e])[0]
         infos: dict[str, Any] = {}
-        for e in range(self.num_envs):
-            infos = self._add_info(infos, self._start(e, options), e)
-        self._autoreset[:] = False
+        for e in envs:
+            infos = self._add_info(infos, self._start(e, options or None), e)
+            self._autoreset[e] = False
         return self._observe(), infos
 
     def step(

@@ -35,6 +35,76 @@ def make_env(scenario: str) -> gym.Env:
     return gym.make(autotamp_envs.env_id(scenario), **ENV_KWARGS)
 
 
+def native_vec_env(scenario: str, n_envs: int, seed: int) -> Any:
+    """The native vector env (``vector_entry_point``) as a stable-baselines3 ``VecEnv``.
+
+    SB3 resets a finished env in the same step (the last observation goes in
+    ``info["terminal_observation"]``); the Gymnasium env resets on the next
+    step, so each step ends with a masked reset of the envs that finished.
+    """
+    from stable_baselines3.common.vec_env.base_vec_env import VecEnv
+
+    class NativeVecEnv(VecEnv):
+        def __init__(self) -> None:
+            self.venv = gym.make_vec(
+                autotamp_envs.env_id(scenario),
+                num_envs=n_envs,
+                vectorization_mode="vector_entry_point",
+                **ENV_KWARGS,
+            )
+            inner = self.venv.unwrapped
+            super().__init__(n_envs, inner.single_observation_space, inner.single_action_space)
+            self._seed = seed
+            self._actions = None
+
+        def reset(self) -> np.ndarray:
+            obs, _ = self.venv.reset(seed=self._seed)
+            self._seed = None
+            return obs
+
+        def step_async(self, actions: np.ndarray) -> None:
+            self._actions = actions
+
+        def step_wait(self) -> tuple:
+            obs, rewards, terms, truncs, infos = self.venv.step(self._actions)
+            dones = terms | truncs
+            out = [
+                {
+                    "success": bool(infos["success"][i]),
+                    "TimeLimit.truncated": bool(truncs[i] and not terms[i]),
+                }
+                for i in range(self.num_envs)
+            ]
+            if dones.any():
+                for i in np.flatnonzero(dones):
+                    out[i]["terminal_observation"] = obs[i].copy()
+                obs, _ = self.venv.reset(options={"reset_mask": dones})
+            return obs, rewards.astype(np.float32), dones, out
+
+        def close(self) -> None:
+            self.venv.close()
+
+        def get_attr(self, attr_name: str, indices: Any = None) -> list:
+            return [getattr(self.venv.unwrapped, attr_name)] * self.num_envs
+
+        def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:
+            setattr(self.venv.unwrapped, attr_name, value)
+
+        def env_method(
+            self, method_name: str, *args: Any, indices: Any = None, **kwargs: Any
+        ) -> list:
+            return [getattr(self.venv.unwrapped, method_name)(*args, **kwargs)]
+
+        def env_is_wrapped(self, wrapper_class: Any, indices: Any = None) -> list:
+            return [False] * self.num_envs
+
+        def seed(self, seed: int | None = None) -> list:
+            self._seed = seed
+            return [None if seed is None else seed + i for i in range(self.num_envs)]
+
+    return NativeVecEnv()
+
+
 class EpisodeLog:
     """An SB3 callback writing one CSV row per finished episode (return, success)."""
 
@@ -100,6 +170,7 @@ def train(
     n_envs: int = 4,
     n_steps: int = 512,
     eval_episodes: int = 50,
+    vector: str = "sb3",
 ) -> dict[str, Any]:
     """Train one seed; the CSV log, the evaluation and the timings go under ``out``."""
     import torch
@@ -108,7 +179,10 @@ def train(
 
     torch.set_num_threads(1)
     out.mkdir(parents=True, exist_ok=True)
-    venv = make_vec_env(lambda: make_env(scenario), n_envs=n_envs, seed=seed)
+    if vector == "native":
+        venv = native_vec_env(scenario, n_envs, seed)
+    else:
+        venv = make_vec_env(lambda: make_env(scenario), n_envs=n_envs, seed=seed)
     model = PPO(
         "MlpPolicy",
         venv,
@@ -130,6 +204,8 @@ def train(
         "scenario": scenario,
         "seed": seed,
         "steps": steps,
+        "n_envs": n_envs,
+        "vector": vector,
         "train_s": round(seconds, 1),
         **evaluate(model, scenario, eval_episodes, seed),
     }
@@ -208,6 +284,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--n-envs", type=int, default=4)
     parser.add_argument("--n-steps", type=int, default=512, help="PPO rollout per env")
     parser.add_argument("--eval-episodes", type=int, default=50)
+    parser.add_argument(
+        "--vector",
+        choices=("sb3", "native"),
+        default="sb3",
+        help="SB3's DummyVecEnv of gym ids, or the native vector env (one call steps all)",
+    )
     parser.add_argument("--out", type=Path, default=Path("runs/ppo"))
     parser.add_argument("--plot", type=Path, help="draw the curves of --out into this folder")
     parser.add_argument(
@@ -230,6 +312,7 @@ def main(argv: list[str] | None = None) -> int:
             n_envs=args.n_envs,
             n_steps=args.n_steps,
             eval_episodes=args.eval_episodes,
+            vector=args.vector,
         )
         print(json.dumps(result))
     return 0

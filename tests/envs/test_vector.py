@@ -115,3 +115,16 @@ def test_other_keywords_fall_back_to_sync_and_bad_actions_are_named() -> None:
         vec.step(np.array([[0.0, 0.0], [np.nan, 0.0]], np.float32))
     with pytest.raises(ValueError, match="num_envs"):
         native("HouseWorld1", 0)
+
+
+def test_reset_mask_resets_only_those_envs() -> None:
+    vec = native("HouseWorld1", 3)
+    vec.reset(seed=2)
+    for _ in range(3):
+        obs, *_ = vec.step(np.full(vec.action_space.shape, 0.3, np.float32))
+    again, infos = vec.reset(options={"reset_mask": np.array([False, True, False])})
+    assert np.array_equal(again[[0, 2]], obs[[0, 2]])  # the others go on
+    assert infos["_instance"].tolist() == [False, True, False]
+    assert vec.unwrapped.t.tolist() == [0.3, 0.0, 0.3]
+    with pytest.raises(ValueError, match="reset_mask"):
+        vec.reset(options={"reset_mask": np.array([1, 0, 0])})

@@ -22,16 +22,23 @@ def _load(name: str):
     return module
 
 
+SCENARIOS = ["HouseWorld1", "HouseWorld2", "ChipsChallenge", "Overcooked", "Rover", "Wall"]
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("scenario", ["HouseWorld1", "Wall"])
+@pytest.mark.parametrize("scenario", SCENARIOS)
 def test_ppo_trains_logs_evaluates_and_plots(scenario: str, tmp_path, capsys) -> None:
+    """Every scenario's baseline, for the plumbing; HouseWorld1 through SB3's own vector
+    env, the others through the native one."""
     pytest.importorskip("stable_baselines3")
     train = _load("train_ppo")
+    vector = "sb3" if scenario == "HouseWorld1" else "native"
     args = ["--scenario", scenario, "--steps", "2048", "--seeds", "0", "--n-envs", "2"]
     args += ["--n-steps", "256", "--eval-episodes", "2", "--out", str(tmp_path)]
-    assert train.main(args) == 0
+    assert train.main([*args, "--vector", vector]) == 0
     result = json.loads(capsys.readouterr().out.splitlines()[-1])
     assert result["scenario"] == scenario and 0.0 <= result["success_rate"] <= 1.0
+    assert result["vector"] == vector
     with (tmp_path / f"{scenario}-seed0.csv").open() as f:
         rows = list(csv.DictReader(f))
     assert rows and int(rows[-1]["steps"]) <= 2048 + 2 * 256
