@@ -43,7 +43,7 @@ from autotamp.plugins import add_plugin_option, preload_plugins
 from autotamp_envs import dataset, scenario_names
 from autotamp_envs.checker import check
 from autotamp_envs.scenarios.houseworld import TASK_FORMULAS
-from autotamp_envs.sim import World, execute_plans
+from autotamp_envs.sim import execute_plans
 from planners.planning import STLPlanner
 
 
@@ -141,14 +141,7 @@ def simulate_plan(
     sc: Any, case: BenchProblem, problem: Any, plans: list[np.ndarray]
 ) -> dict[str, Any]:
     """Execute plans the way an environment step does and judge them with its checker."""
-    inst = sc.instances[case.instance]
-    world = World(
-        sc.workspace,
-        [(o.name, o.box) for o in inst.obstacles],
-        sc.radius,
-        case.task.starts,
-        vmax=inst.vmax,
-    )
+    world = sc.build_world(case.task)
     trajectories = execute_plans(world, plans)
     outcome = check(
         sc, case.task, problem.formula, plans, trajectories, world.contacts, with_states=False
