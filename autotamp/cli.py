@@ -21,6 +21,7 @@ BENCHMARKS = {
     "env": ("autotamp.bench.env_speed", "simulation speed of the environments"),
     "limits": ("autotamp.bench.limits", "the planner's time and memory on very large problems"),
     "report": ("autotamp.bench.report_speed", "time to write the report site of a run"),
+    "procgen": ("autotamp.bench.procgen_speed", "procedural levels: generation, witnesses, oracle"),
     "stl": (
         "autotamp.bench.robustness_speed",
         "STL robustness offline and online against baselines",

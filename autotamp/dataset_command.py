@@ -11,7 +11,7 @@ def _table() -> str:
     from autotamp_envs import dataset, scenario_names
 
     rows = [("scenario", "cases", "time limits (s)")]
-    for name in scenario_names():
+    for name in scenario_names("fixed"):  # procedural levels: --scenario <Family>-L<k>
         cases = dataset.load(name)
         limits = [c.time_limit for c in cases if c.time_limit is not None]
         text = "none" if not limits else f"{min(limits):g} to {max(limits):g}"
@@ -84,7 +84,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.sweep:
         from autotamp.eval.sweep import sweep
 
-        scenarios = [args.scenario] if args.scenario else list(scenario_names())
+        scenarios = [args.scenario] if args.scenario else list(scenario_names("fixed"))
         return sweep(scenarios, jobs=args.jobs, out=args.out, limit=args.limit)
     if args.case:
         try:
@@ -95,7 +95,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(dataset.describe_case(case))
         return 0
     if args.ids:
-        for name in [args.scenario] if args.scenario else scenario_names():
+        for name in [args.scenario] if args.scenario else scenario_names("fixed"):
             for c in dataset.load(name):
                 print(f"{c.index}\t{c.id}")
         return 0

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from typing import Any
 
-import autotamp_envs.scenarios  # noqa: F401 (registers the built-in scenarios)
+import autotamp_envs.scenarios  # noqa: F401 (registers the built-in scenarios, then procgen's)
 from autotamp_envs.env import AutoTAMPEnv, AutoTAMPParallelEnv, CheckedEnv
 from autotamp_envs.registry import (
     env_id,
@@ -38,7 +38,8 @@ def parallel_env(name: str, **kwargs: Any) -> AutoTAMPParallelEnv:
     Keywords: ``instance`` (index or name, ``None`` = drawn per reset),
     ``control`` (``"waypoints"`` or ``"velocity"``), ``max_attempts``,
     ``feedback`` (``"physical"`` or ``"full"``), ``render_mode``, ``strict``,
-    ``max_waypoints``, ``dt``, ``step_dt``.
+    ``max_waypoints``, ``dt``, ``step_dt``, ``layout`` (``"fixed"``, or ``"per_reset"``
+    for a procedural level: a fresh layout drawn from each reset's seed).
     """
     return AutoTAMPParallelEnv(get_scenario(name), **kwargs)
 

@@ -42,7 +42,7 @@ WorldFactory = Callable[[], World]
 
 
 def max_vmax(scenario: Scenario) -> float:
-    return max(i.vmax for i in scenario.instances)
+    return scenario.layout_bounds().vmax
 
 
 class WaypointControl:
@@ -185,7 +185,7 @@ class VelocityControl:
         self._update([self._buf[i, :1] for i in range(n)])
         self.progress = None
         if self.track_progress:
-            slots = max(len(i.regions) for i in self.scenario.instances)
+            slots = self.scenario.layout_bounds().regions
             self.progress = Progress(
                 list(regions.values()), list(regions), n, formula, self.scenario.horizon, slots
             )

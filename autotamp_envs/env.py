@@ -35,6 +35,9 @@ from autotamp_envs.task_progress import feature_count
 from autotamp_envs.text import attempt_head, describe, episode_head, feedback_lines
 
 FEEDBACKS = ("physical", "full")
+#: ``"fixed"``: a reset without a case uses one of the scenario's instances;
+#: ``"per_reset"``: it draws a fresh layout from the reset's seed (procedural families).
+LAYOUTS = ("fixed", "per_reset")
 RENDER_MODES = ("rgb_array", "human")
 
 
@@ -48,13 +51,7 @@ def _scenario(scenario: str | Scenario) -> Scenario:
 
 def max_velocity_steps(scenario: Scenario, step_dt: float) -> int:
     """Steps of the longest velocity episode: the longest time allowed over ``step_dt``."""
-    limits = [i.time_limit for i in scenario.instances]
-    longest = (
-        max(limits)
-        if scenario.hard_time_limit and all(t is not None for t in limits)
-        else scenario.horizon
-    )
-    return math.ceil(longest / step_dt - 1e-9)
+    return math.ceil(scenario.layout_bounds().longest / step_dt - 1e-9)
 
 
 def _case_key(options: Any) -> int | str | None:
@@ -127,13 +124,19 @@ class AutoTAMPParallelEnv(ParallelEnv):
         feedback: str = "physical",
         render_mode: str | None = None,
         strict: bool = True,
-        max_waypoints: int = MAX_WAYPOINTS,
+        max_waypoints: int | None = None,
         dt: float = 0.01,
         step_dt: float = 0.1,
         observation: str = "dict",
         reward: str | None = None,
+        layout: str = "fixed",
     ) -> None:
         self.scenario = _scenario(scenario)
+        if layout not in LAYOUTS:
+            raise ValueError(f"layout must be one of {LAYOUTS}, got {layout!r}")
+        self.layout = layout
+        if layout == "per_reset":  # a private copy, whose episode layout each reset replaces
+            self.scenario = self.scenario.episode_copy()
         if control not in CONTROLS:
             raise ValueError(f"control must be one of {CONTROLS}, got {control!r}")
         if observation not in OBSERVATIONS:
@@ -153,6 +156,11 @@ class AutoTAMPParallelEnv(ParallelEnv):
             )
         if int(max_attempts) < 1:
             raise ValueError(f"max_attempts must be at least 1, got {max_attempts!r}")
+        budget = self.scenario.waypoint_budget  # a scenario's own budget binds too
+        if max_waypoints is None:
+            max_waypoints = MAX_WAYPOINTS if budget is None else budget
+        elif budget is not None:
+            max_waypoints = min(int(max_waypoints), int(budget))
         if not (int(max_waypoints) >= 1):
             raise ValueError(f"max_waypoints must be at least 1, got {max_waypoints!r}")
         if not (dt > 0 and step_dt >= dt):
@@ -268,6 +276,8 @@ class AutoTAMPParallelEnv(ParallelEnv):
         case = _case_key(options)
         if case is not None:
             task = self._case_task(case)
+        elif self.layout == "per_reset":
+            task = self.scenario.fresh_task(rng)
         else:
             idx = self.instance_choice
             if idx is None:

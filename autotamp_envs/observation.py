@@ -33,8 +33,9 @@ class DictObservation:
         self.scenario = scenario
         x0, x1, y0, y1 = scenario.workspace
         self.lo, self.hi = min(x0, y0) - 1.0, max(x1, y1) + 1.0
-        self.n_regions = max(len(i.regions) for i in scenario.instances)
-        self.n_obstacles = max(len(i.obstacles) for i in scenario.instances)
+        bounds = scenario.layout_bounds()
+        self.n_regions = bounds.regions
+        self.n_obstacles = bounds.obstacles
         n = scenario.n_agents
 
         def boxes(k: int, cols: int) -> spaces.Box:

@@ -42,8 +42,11 @@ def register_scenario(cls: S) -> S:
     if not (isinstance(cls, type) and issubclass(cls, Scenario)):
         raise TypeError(f"register_scenario takes a Scenario subclass, got {cls!r}")
     name = getattr(cls, "name", None)
-    if not isinstance(name, str) or not name.isidentifier():
-        raise ValueError(f"{cls.__name__}.name must be an identifier, got {name!r}")
+    # A hyphen is allowed inside (a procedural level: ``Maze-L3``), as in Gymnasium ids.
+    if not isinstance(name, str) or not name.replace("-", "_").isidentifier():
+        raise ValueError(
+            f"{cls.__name__}.name must be an identifier (hyphens allowed), got {name!r}"
+        )
     if not isinstance(getattr(cls, "n_agents", None), int) or cls.n_agents < 1:
         raise ValueError(f"{cls.__name__}.n_agents must be a positive integer")
     known = _CLASSES.get(name)
@@ -75,9 +78,14 @@ def unregister_scenario(name: str) -> None:
     dataset.forget(name)
 
 
-def scenario_names() -> tuple[str, ...]:
-    """Registered names, in registration order (the order of the paper's tables)."""
-    return tuple(_CLASSES)
+def scenario_names(tier: str | None = None) -> tuple[str, ...]:
+    """Registered names, in registration order (the order of the paper's tables).
+
+    ``tier``: only that tier's (``Scenario.tier``): ``"fixed"``, the paper's
+    scenarios and plugins with instances of their own; ``"procgen"``, the
+    levels of the procedural families. ``None``: all.
+    """
+    return tuple(n for n, c in _CLASSES.items() if tier is None or c.tier == tier)
 
 
 def single_agent_names() -> tuple[str, ...]:

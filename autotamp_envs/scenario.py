@@ -16,6 +16,7 @@ import math
 import os
 import re
 import zlib
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cache, cached_property
 from importlib import resources
@@ -112,6 +113,21 @@ class Task:
     extra: dict[str, Any] = field(default_factory=dict, compare=False)
 
 
+@dataclass(frozen=True)
+class LayoutBounds:
+    """The most any layout an env of the scenario may show: what sizes the spaces.
+
+    ``regions`` and ``obstacles`` are the padded lengths of the observation's
+    box arrays, ``vmax`` the fastest robot speed, ``longest`` the longest time
+    an episode may last (seconds).
+    """
+
+    regions: int
+    obstacles: int
+    vmax: float
+    longest: float
+
+
 def _round2(p: Point) -> Point:
     return (round(float(p[0]), 2) + 0.0, round(float(p[1]), 2) + 0.0)
 
@@ -151,6 +167,13 @@ class Scenario:
     #: Where the built cases are stored (default: the package's ``dataset.json``).
     dataset_file: ClassVar[str | os.PathLike[str] | None] = None
 
+    #: Most waypoints a plan may have here, whatever the env allows (``None``: no budget
+    #: of its own); the env's ``max_waypoints`` is capped at it (procedural levels).
+    waypoint_budget: ClassVar[int | None] = None
+    #: ``"fixed"`` (instances of its own: the paper's tables) or ``"procgen"`` (a level
+    #: of a procedural family: difficulty curves); see ``registry.scenario_names``.
+    tier: ClassVar[str] = "fixed"
+
     def __init__(self) -> None:
         facts, choices = self.data()
         self.facts = facts
@@ -161,8 +184,13 @@ class Scenario:
         self.horizon: float = float(choices.get("horizon", facts.get("tmax", 50.0)))
         #: How close (m) a robot must end to its goal point, where the task has one.
         self.goal_tolerance: float = float(choices.get("goal_tolerance", 0.1))
-        self.instances: tuple[Instance, ...] = tuple(self.build_instances(facts, choices))
-        if not self.instances:
+        built = self.build_instances(facts, choices)
+        # A list becomes a tuple; a Sequence of its own (a procedural family's lazy
+        # layouts) is kept as it is, so that building the scenario generates nothing.
+        if isinstance(built, list) or not isinstance(built, Sequence):
+            built = tuple(built)
+        self.instances: Sequence[Instance] = built
+        if not len(self.instances):
             raise ValueError(f"{self.name}: no instances")
 
     @classmethod
@@ -379,6 +407,42 @@ class Scenario:
             goal_regions=inst.goal_regions,
             time_limit=self.time_limit_for(inst, starts, goals),
         )
+
+    def layout_bounds(self) -> LayoutBounds:
+        """Bounds over every layout an env may show (default: over the instances).
+
+        A procedural family overrides it with bounds from its knobs, so that
+        fresh layouts drawn per episode fit the spaces made at construction.
+        """
+        limits = [i.time_limit for i in self.instances]
+        longest = (
+            max(limits)
+            if self.hard_time_limit and all(t is not None for t in limits)
+            else self.horizon
+        )
+        return LayoutBounds(
+            regions=max(len(i.regions) for i in self.instances),
+            obstacles=max(len(i.obstacles) for i in self.instances),
+            vmax=max(i.vmax for i in self.instances),
+            longest=float(longest),
+        )
+
+    def generated_cases(self) -> dict[str, Any] | None:
+        """The dataset group's tasks and cases, for a scenario that builds them itself
+        (a procedural family, without planning); ``None``: they are read from a file."""
+        return None
+
+    def episode_copy(self) -> Scenario:
+        """A private copy an env with ``layout="per_reset"`` works on (it then calls
+        :meth:`fresh_task` at each reset without a case). Only procedural families have one."""
+        raise ValueError(
+            f"{self.name} has fixed layouts; layout='per_reset' needs a procedural family "
+            "(autotamp_envs.procgen)"
+        )
+
+    def fresh_task(self, rng: np.random.Generator) -> Task:
+        """A task on a layout drawn from ``rng`` (on an :meth:`episode_copy`)."""
+        raise ValueError(f"{self.name} draws no fresh layouts")
 
     def plan_horizon(self, task: Task) -> float:
         """Longest plan accepted: the hard limit, or the scenario's horizon without one."""

@@ -143,7 +143,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--scenario",
         nargs="+",
-        default=list(autotamp_envs.scenario_names()),
+        default=list(autotamp_envs.scenario_names("fixed")),
         choices=list(autotamp_envs.scenario_names()),
         help="scenarios for the velocity figures (default: all six)",
     )

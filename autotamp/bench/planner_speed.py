@@ -244,7 +244,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.cases < 0 or (args.cases == 0 and args.source == "reference"):
         parser.error("--cases must be at least 1 (0 = all dataset cases)")
-    names = args.scenario or list(scenario_names())
+    names = args.scenario or list(scenario_names("fixed"))
     if args.source in ("random", "rewrites"):
         run = run_random if args.source == "random" else run_rewrites
         return _report(run(args, names), args)

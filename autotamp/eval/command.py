@@ -176,6 +176,13 @@ def choices_text() -> str:
     return "\n".join(lines)
 
 
+def _levels(name: str, known: tuple[str, ...]) -> list[str]:
+    """``Maze-L*`` -> every level of the family, in order; any other name as it is."""
+    if name.endswith("-L*"):
+        return [n for n in known if n.startswith(name[:-1]) and n[len(name) - 1 :].isdigit()]
+    return [name]
+
+
 def build_jobs(args: argparse.Namespace) -> tuple[list[dict[str, Any]], str | None]:
     """The (method, case) jobs the arguments ask for, or a UsageError naming the problem."""
     from agents import METHODS
@@ -195,7 +202,9 @@ def build_jobs(args: argparse.Namespace) -> tuple[list[dict[str, Any]], str | No
         raise UsageError(
             f"unknown method {unknown[0] if unknown else '(none)'!r}; known: {', '.join(METHODS)}"
         )
-    scenarios = list(known) if args.scenario == "all" else _split(args.scenario)
+    # "all": the paper's tables (procedural levels are named, or a family as "<Family>-L*")
+    scenarios = list(scenario_names("fixed")) if args.scenario == "all" else _split(args.scenario)
+    scenarios = [n for s in scenarios for n in _levels(s, known)]
     bad = [s for s in scenarios if s not in known]
     if bad or not scenarios:
         raise UsageError(

@@ -28,8 +28,9 @@ def tables() -> dict[str, tuple[str, ...]]:
     """Table title -> its scenarios: one robot in Table I, several in Table II (registry order)."""
     from autotamp_envs import scenario_class, scenario_names
 
-    single = tuple(n for n in scenario_names() if scenario_class(n).n_agents == 1)
-    multi = tuple(n for n in scenario_names() if scenario_class(n).n_agents > 1)
+    fixed = scenario_names("fixed")  # procedural levels have curves of their own
+    single = tuple(n for n in fixed if scenario_class(n).n_agents == 1)
+    multi = tuple(n for n in fixed if scenario_class(n).n_agents > 1)
     return dict(zip(TABLE_TITLES, (single, multi), strict=True))
 
 

@@ -35,10 +35,11 @@ from autotamp_envs.scenario import Scenario, Task, load_data
 DATA_FILE = "dataset.json"
 
 
-def groups() -> dict[str, tuple[str, ...]]:
-    """Dataset group -> its registered scenarios, in registration order."""
+def groups(tier: str | None = None) -> dict[str, tuple[str, ...]]:
+    """Dataset group -> its registered scenarios, in registration order (``tier``: only
+    that tier's scenarios, as ``registry.scenario_names``)."""
     out: dict[str, list[str]] = {}
-    for name in scenario_names():
+    for name in scenario_names(tier):
         out.setdefault(scenario_class(name).group(), []).append(name)
     return {g: tuple(names) for g, names in out.items()}
 
@@ -110,6 +111,10 @@ def group_data(group: str) -> dict[str, Any]:
     if group in _GROUP_DATA:
         return _GROUP_DATA[group]
     sc = group_scenario(group)
+    generated = sc.generated_cases()  # a procedural family builds its own, without planning
+    if generated is not None:
+        _GROUP_DATA[group] = generated
+        return generated
     own = next(
         (scenario_class(n).dataset_file for n in groups()[group] if scenario_class(n).dataset_file),
         None,
@@ -154,7 +159,8 @@ def _cases(scenario: str) -> tuple[Case, ...]:
         limit = raw.get("limits", {}).get(scenario)
         time_limit = None if limit is None else float(limit["time_limit"])
         cid = f"{scenario}/{raw['key']}"
-        instruction = t["paraphrases"][raw["paraphrase"] - 1]
+        # A generated case carries its own instruction (one per layout).
+        instruction = raw.get("instruction") or t["paraphrases"][raw["paraphrase"] - 1]
         formula = t["reference_stl"][inst.name]
         starts = _points(raw["starts"]) or ()
         goals = _points(raw.get("goals"))
@@ -180,7 +186,7 @@ def _cases(scenario: str) -> tuple[Case, ...]:
                 paraphrase=raw["paraphrase"],
                 draw=raw["draw"],
                 instruction=instruction,
-                base_instruction=t["base_instruction"],
+                base_instruction=raw.get("instruction") or t["base_instruction"],
                 reference_stl=formula,
                 starts=starts,
                 goals=goals,
@@ -243,14 +249,17 @@ def case_for(scenario: str, key: int | str) -> Case:
     return cases[idx]
 
 
-def counts() -> dict[str, int]:
-    """Number of cases per scenario."""
-    return {name: len(_cases(name)) for name in scenario_names()}
+def counts(tier: str | None = "fixed") -> dict[str, int]:
+    """Number of cases per scenario of a tier (default: the fixed scenarios; ``None``: all,
+    which generates every procedural level's cases)."""
+    return {name: len(_cases(name)) for name in scenario_names(tier)}
 
 
-def total() -> int:
-    """Number of distinct cases: 1,400 (HouseWorld1 and HouseWorld2 share their 200)."""
-    return sum(len(_cases(members[0])) for members in groups().values())
+def total(tier: str | None = "fixed") -> int:
+    """Number of distinct cases of a tier: 1,400 for the paper's (HouseWorld1 and
+    HouseWorld2 share their 200)."""
+    names = set(scenario_names(tier))
+    return sum(len(_cases(m[0])) for m in groups().values() if m[0] in names)
 
 
 def _limit_text(case: Case) -> str:

@@ -272,7 +272,9 @@ def build(
         "groups": {},
     }
     errors: list[str] = []
-    for group in groups or list(all_groups()):
+    # procedural levels build their cases themselves (Scenario.generated_cases)
+    fixed = [g for g, members in all_groups().items() if group_scenario(g).tier == "fixed"]
+    for group in groups or fixed:
         t0 = time.perf_counter()
         sk = skeleton(group)
         formulas = {t["task"]: t["reference_stl"] for t in sk["tasks"]}

@@ -14,6 +14,10 @@ BUILT_IN = (HouseWorld1, HouseWorld2, ChipsChallenge, Overcooked, Rover, Wall)
 for _cls in BUILT_IN:
     register_scenario(_cls)
 
+# The procedural levels after the paper's six (registration order is table order);
+# registering them generates nothing.
+import autotamp_envs.procgen  # noqa: E402, F401
+
 __all__ = [
     "BUILT_IN",
     "ChipsChallenge",

@@ -30,7 +30,7 @@ def test_counts_are_the_papers() -> None:
     assert dataset.total() == 1400  # HouseWorld1 and HouseWorld2 share their 200
 
 
-@pytest.mark.parametrize("name", autotamp_envs.scenario_names())
+@pytest.mark.parametrize("name", autotamp_envs.scenario_names("fixed"))
 def test_ids_unique_ordered_and_matching_the_fields(name: str) -> None:
     cases = dataset.load(name)
     ids = [c.id for c in cases]
@@ -66,8 +66,8 @@ def test_draws_come_from_the_seed() -> None:
     """Redrawing every case from the one seed gives exactly the stored starts and goals."""
     data = json.loads(build.data_path().read_text())
     assert data["seed"] == build.SEED
-    assert list(data["groups"]) == list(dataset.groups())
-    for group in dataset.groups():
+    assert list(data["groups"]) == list(dataset.groups("fixed"))
+    for group in dataset.groups("fixed"):
         stored = data["groups"][group]
         fresh = build.skeleton(group)
         assert fresh["tasks"] == stored["tasks"], f"{group}: instructions or formulas changed"
@@ -81,7 +81,7 @@ def test_the_build_writes_the_committed_file_byte_for_byte(tmp_path: Path) -> No
     cache = tmp_path / "durations.jsonl"
     data = json.loads(build.data_path().read_text())
     with cache.open("w") as sink:  # the durations as the build's own cache, keyed as it keys
-        for group in dataset.groups():
+        for group in dataset.groups("fixed"):
             sk = build.skeleton(group)
             formulas = {t["task"]: t["reference_stl"] for t in sk["tasks"]}
             sc = dataset.group_scenario(group)
@@ -109,7 +109,7 @@ def test_houseworld1_and_2_share_cases() -> None:
         assert a.time_limit is None and b.time_limit is not None
 
 
-@pytest.mark.parametrize("name", autotamp_envs.scenario_names())
+@pytest.mark.parametrize("name", autotamp_envs.scenario_names("fixed"))
 def test_references_parse_and_name_only_the_scenarios_regions(name: str) -> None:
     sc = autotamp_envs.get_scenario(name)
     seen = set()
@@ -125,7 +125,7 @@ def test_references_parse_and_name_only_the_scenarios_regions(name: str) -> None
 
 def test_every_reference_formula_is_in_the_docs() -> None:
     text = DOCS.read_text(encoding="utf-8")
-    for name in autotamp_envs.scenario_names():
+    for name in autotamp_envs.scenario_names("fixed"):
         for stl in {c.reference_stl for c in dataset.load(name)}:
             assert stl in text, f"docs/dataset.md lacks {stl[:60]}..."
 
@@ -156,7 +156,7 @@ def test_paraphrase_files() -> None:
     assert (root / "LICENSE-AutoTAMP").read_text().startswith("MIT License")
 
 
-@pytest.mark.parametrize("name", autotamp_envs.scenario_names())
+@pytest.mark.parametrize("name", autotamp_envs.scenario_names("fixed"))
 def test_each_case_has_one_of_its_tasks_paraphrases(name: str) -> None:
     cases = dataset.load(name)
     per_task: dict[int, set[str]] = {}

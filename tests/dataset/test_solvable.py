@@ -60,7 +60,7 @@ def test_hand_made_routes_of_tasks_8_and_10_succeed(case_id: str) -> None:
     assert infos["agent_0"]["robustness"] > 0
 
 
-@pytest.mark.parametrize("name", autotamp_envs.scenario_names())
+@pytest.mark.parametrize("name", autotamp_envs.scenario_names("fixed"))
 def test_reset_by_index_and_by_id(name: str) -> None:
     env = autotamp_envs.parallel_env(name)
     case = dataset.load(name)[7]

@@ -6,8 +6,9 @@ import numpy as np
 
 import autotamp_envs
 
-ALL = list(autotamp_envs.scenario_names())
-SINGLE = list(autotamp_envs.single_agent_names())
+# The fixed scenarios; the procedural levels have tests of their own (test_procgen.py).
+ALL = list(autotamp_envs.scenario_names("fixed"))
+SINGLE = [n for n in autotamp_envs.single_agent_names() if n in ALL]
 MULTI = [n for n in ALL if n not in SINGLE]
 INSTANCES = [
     (name, k) for name in ALL for k in range(len(autotamp_envs.get_scenario(name).instances))
