@@ -5,7 +5,8 @@ Per level of every family (or ``--family``): the time to generate a case
 witness plan's duration and waypoints, the time limit, and, over
 ``--cases`` dataset cases spread evenly (0: skipped), the oracle's success
 (the planner on the reference formula, judged by the env) with its Wilson
-interval and the planner's median time. ``--check-witnesses`` instead runs
+interval and the planner's median time. ``--pictures DIR`` draws each
+level's case 0 with its witness (SVG). ``--check-witnesses`` instead runs
 every case's witness of every level through the env and its checker and
 exits 1 if any is refused; ``--digests`` prints every level's dataset digest.
 """
@@ -96,6 +97,28 @@ def check_witnesses(names: Sequence[str]) -> int:
     return refused
 
 
+def pictures(names: Sequence[str], folder: str) -> list[str]:
+    """One SVG per level: dataset case 0's map with its witness plan (the docs' pictures)."""
+    from pathlib import Path
+
+    from autotamp.report.pictures import episode_svg
+    from autotamp_envs import dataset
+    from autotamp_envs.registry import get_scenario
+
+    out = Path(folder)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name in names:
+        sc = get_scenario(name)
+        case = dataset.load(name)[0]
+        svg = episode_svg(sc, case.task, plans=list(sc.case(0).witness), stamps=False,
+                          title=f"{name}, case 0, with its witness plan")  # fmt: skip
+        path = out / f"procgen-{name}.svg"
+        path.write_text(svg, encoding="utf-8")
+        written.append(str(path))
+    return written
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     from autotamp.bench import bench_parser
     from autotamp.eval.tables import wilson_interval
@@ -112,6 +135,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument("--digests", action="store_true", help="print the dataset digests")
     parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    parser.add_argument(
+        "--pictures", metavar="DIR", help="write each level's case 0 with its witness as SVG"
+    )
     args = parser.parse_args(argv)
     names = _levels(args.family)
     if args.levels:
@@ -121,6 +147,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         from autotamp_envs.procgen import digest
 
         print(json.dumps({n: digest(n) for n in names}, indent=1))
+        return 0
+    if args.pictures:
+        print("\n".join(pictures(names, args.pictures)))
         return 0
     if args.check_witnesses:
         return 1 if check_witnesses(names) else 0

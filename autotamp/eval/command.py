@@ -42,7 +42,8 @@ def add_eval_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--scenario",
         default="all",
-        help="scenario(s), comma-separated, or 'all'; listed below (default: %(default)s)",
+        help="scenario(s), comma-separated, or 'all' (the paper's tables); a procedural "
+        "family's levels as FAMILY-L* (Maze-L*); listed below (default: %(default)s)",
     )
     parser.add_argument(
         "--cases",

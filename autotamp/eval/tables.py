@@ -170,7 +170,12 @@ class Report:
         parts = []
         known = self.scenarios()
         groups = tables()
-        others = tuple(sorted(s for s in known if not any(s in v for v in groups.values())))
+        from autotamp.eval.curves import curves_markdown, procgen_levels
+
+        levels = {n for lv in procgen_levels(known).values() for _, n in lv}
+        others = tuple(
+            sorted(s for s in known if s not in levels and not any(s in v for v in groups.values()))
+        )
         if others:
             groups["Other scenarios"] = others
         for title, scenarios in groups.items():
@@ -181,6 +186,9 @@ class Report:
             parts.append(markdown_table(self.table(present)))
             notes = ", ".join(f"{s}: {scenario_note(s)}" for s in present)
             parts.append(f"\nSuccess rate (successes/cases) [95% Wilson interval]. {notes}.\n")
+        curves = curves_markdown(self)  # procedural levels: success against level
+        if curves:
+            parts.append(curves)
         note = self.errors_note()
         if note:
             parts.append(note + "\n")

@@ -318,6 +318,11 @@ def write_site(
     if commands:
         body.append("<pre>" + esc("\n".join(commands)) + "</pre>")
     body += ["<h2 id='tables'>Tables</h2>", *_tables_html([p.row for p in pairs])]
+    from autotamp.eval.curves import curves_html
+
+    plots = curves_html([p.row for p in pairs])  # the procedural levels' difficulty curves
+    if plots:
+        body += ["<h2 id='curves'>Difficulty curves</h2>", *plots]
     if len(columns) > 1:
         from autotamp.report.compare import compare_rows
 

@@ -180,3 +180,19 @@ def test_waypoint_budget_binds() -> None:
     )
     with pytest.raises(ValueError, match="more than the maximum"):
         env.step({"agent_0": too_many})
+
+
+def test_segment_box_distance_matches_dense_sampling() -> None:
+    from autotamp_envs.procgen.geometry import segment_box_distance
+
+    rng = np.random.default_rng(0)
+    boxes = np.sort(rng.uniform(0, 4, size=(40, 2, 2)), axis=2).reshape(40, 4)
+    for _ in range(30):
+        a, b = rng.uniform(-1, 5, size=2), rng.uniform(-1, 5, size=2)
+        got = segment_box_distance(a, b, boxes)
+        s = np.linspace(0, 1, 4001)[:, None]
+        pts = a + s * (b - a)
+        dx = np.maximum(np.maximum(boxes[:, 0] - pts[:, :1], 0), pts[:, :1] - boxes[:, 1])
+        dy = np.maximum(np.maximum(boxes[:, 2] - pts[:, 1:], 0), pts[:, 1:] - boxes[:, 3])
+        want = np.hypot(dx, dy).min(axis=0)
+        assert np.allclose(got, want, atol=2e-3)
