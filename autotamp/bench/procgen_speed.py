@@ -5,7 +5,8 @@ Per level of every family (or ``--family``): the time to generate a case
 witness plan's duration and waypoints, the time limit, and, over
 ``--cases`` dataset cases spread evenly (0: skipped), the oracle's success
 (the planner on the reference formula, judged by the env) with its Wilson
-interval and the planner's median time. ``--pictures DIR`` draws each
+interval and the planner's median time (``--planner-margin`` changes the
+planner's clearance, a diagnostic). ``--pictures DIR`` draws each
 level's case 0 with its witness (SVG). ``--check-witnesses`` instead runs
 every case's witness of every level through the env and its checker and
 exits 1 if any is refused; ``--digests`` prints every level's dataset digest.
@@ -51,13 +52,21 @@ def generation(name: str, n: int) -> dict[str, Any]:
     }
 
 
-def oracle(name: str, n: int, timeout: float) -> dict[str, Any]:
-    """The oracle on ``n`` evenly spread cases: successes, planner times, why it failed."""
+def oracle(name: str, n: int, timeout: float, margin: float | None = None) -> dict[str, Any]:
+    """The oracle on ``n`` evenly spread cases: successes, planner times, why it failed.
+
+    ``margin``: the planner's clearance beyond the radius (``None``: its default, what
+    ``autotamp eval`` uses).
+    """
     from agents import make_agent
     from agents.episode import make_env, run_episode
     from autotamp.eval.slices import spread
+    from planners import STLPlanner
 
-    agent = make_agent("oracle", planner_timeout=timeout)
+    if margin is None:
+        agent = make_agent("oracle", planner_timeout=timeout)
+    else:
+        agent = make_agent("oracle", planner=STLPlanner(seed=0, timeout=timeout, margin=margin))
     env = make_env(name, agent)
     ok, times, failures = 0, [], []
     for index in spread(len(env.scenario.instances), n):
@@ -131,6 +140,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--cases", type=int, default=10, help="oracle cases per level (0: none)")
     parser.add_argument("--timeout", type=float, default=30.0, help="planner timeout (s)")
     parser.add_argument(
+        "--planner-margin",
+        type=float,
+        help="the planner's clearance beyond the robot's radius, m (default: the planner's "
+        "own, 1%% of the workspace diagonal, as in autotamp eval)",
+    )
+    parser.add_argument(
         "--check-witnesses", action="store_true", help="check every case's witness instead"
     )
     parser.add_argument("--digests", action="store_true", help="print the dataset digests")
@@ -165,7 +180,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"{row['walls']:5d}"
         )
         if args.cases:
-            o = oracle(name, args.cases, args.timeout)
+            o = oracle(name, args.cases, args.timeout, args.planner_margin)
             lo, hi = wilson_interval(o["ok"], o["n"])
             row.update(o)
             text += f" {o['ok']:3d}/{o['n']:<3d}[{lo:4.0%},{hi:4.0%}] {o['plan_median_s']:7.1f}s"

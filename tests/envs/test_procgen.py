@@ -148,6 +148,17 @@ def test_per_reset_layouts_pass_gymnasiums_checks(name: str) -> None:
     env.close()
 
 
+@pytest.mark.parametrize("name", [levels(f)[1] for f in FAMILIES])
+def test_per_reset_velocity_control_passes_gymnasiums_checks(name: str) -> None:
+    """The RL form: velocity commands, the flat array observation, a layout per reset."""
+    env = gym.make(f"autotamp/{name}-v0", control="velocity", observation="array",
+                   layout="per_reset")  # fmt: skip
+    check_env(env.unwrapped, skip_render_check=True)
+    obs, _ = env.reset(seed=3)
+    assert env.observation_space.contains(obs)
+    env.close()
+
+
 @pytest.mark.parametrize("name", FIRST_AND_LAST)
 def test_per_reset_layouts_pass_pettingzoos_checks(name: str) -> None:
     parallel_api_test(autotamp_envs.parallel_env(name, layout="per_reset"), num_cycles=2)
