@@ -81,3 +81,13 @@ def test_eval_over_levels_prints_the_curve_and_the_site_plots_it(tmp_path) -> No
     assert [c.strip() for c in header.strip("|").split("|")][2:] == [f"L{k}" for k in range(1, 6)]
     site = (out / "index.html").read_text()
     assert "id='curves'" in site and "success by level" in site
+
+
+def test_the_papers_tables_leave_the_levels_out() -> None:
+    from autotamp.eval.tables import tables
+    from autotamp_envs import scenario_names
+
+    in_tables = {n for names in tables().values() for n in names}
+    assert in_tables == set(scenario_names("fixed"))
+    assert set(scenario_names("procgen")) >= {"Maze-L1", "FloorPlan-L5"}
+    assert not in_tables & set(scenario_names("procgen"))
