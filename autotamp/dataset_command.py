@@ -15,7 +15,7 @@ PROG = "autotamp dataset"
 
 def _table() -> str:
     rows = [("scenario", "cases", "time limits (s)")]
-    for name in scenario_names():
+    for name in scenario_names("fixed"):  # procedural levels: --scenario <Family>-L<k>
         cases = dataset.load(name)
         limits = [c.time_limit for c in cases if c.time_limit is not None]
         text = "none" if not limits else f"{min(limits):g} to {max(limits):g}"
@@ -109,13 +109,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             # Imported here: the sweep loads the planner and CasADi, which listing cases does not.
             from autotamp.eval.sweep import sweep
 
-            scenarios = [args.scenario] if args.scenario else list(scenario_names())
+            scenarios = [args.scenario] if args.scenario else list(scenario_names("fixed"))
             return sweep(scenarios, jobs=args.jobs, out=args.out, limit=args.limit)
         if args.case:
             print(dataset.describe_case(dataset.get(args.case)))
             return 0
         if args.ids:
-            for name in [args.scenario] if args.scenario else scenario_names():
+            for name in [args.scenario] if args.scenario else scenario_names("fixed"):
                 for c in dataset.load(name):
                     print(f"{c.index}\t{c.id}")
             return 0

@@ -34,9 +34,11 @@ class DictObservation:
         x0, x1, y0, y1 = scenario.workspace
         self.lo, self.hi = min(x0, y0) - 1.0, max(x1, y1) + 1.0
         # At least one slot each (masked out where empty): a Gymnasium space cannot be
-        # empty, and a scenario of one's own may have no obstacles at all.
-        self.n_regions = max(1, *(len(i.regions) for i in scenario.instances))
-        self.n_obstacles = max(1, *(len(i.obstacles) for i in scenario.instances))
+        # empty, and a scenario of one's own may have no obstacles at all. The bounds hold
+        # over every layout the env may show (fresh ones per reset included).
+        bounds = scenario.layout_bounds()
+        self.n_regions = max(1, bounds.regions)
+        self.n_obstacles = max(1, bounds.obstacles)
         n = scenario.n_agents
 
         def boxes(k: int, cols: int) -> spaces.Box:

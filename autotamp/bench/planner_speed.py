@@ -251,7 +251,7 @@ def main(argv: list[str] | None = None) -> int:
         return _report(run_scale(args, []), args)
     if args.cases < 0 or (args.cases == 0 and args.source == "reference"):
         parser.error("--cases must be at least 1 (0 = all dataset cases)")
-    names = args.scenario or list(scenario_names())
+    names = args.scenario or list(scenario_names("fixed"))
     runs = {
         "random": run_random,
         "rewrites": run_rewrites,

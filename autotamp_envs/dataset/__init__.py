@@ -118,6 +118,10 @@ def group_data(group: str) -> dict[str, Any]:
     if group in _GROUP_DATA:
         return _GROUP_DATA[group]
     sc = group_scenario(group)
+    generated = sc.generated_cases()  # a procedural family builds its own, without planning
+    if generated is not None:
+        _GROUP_DATA[group] = generated
+        return generated
     cls = type(sc)
     owner = _own_file(group)
     path = owner.cases_path() if owner is not None else None
@@ -173,7 +177,8 @@ def _cases(scenario: str) -> tuple[Case, ...]:
         limit = raw.get("limits", {}).get(scenario)
         time_limit = None if limit is None else float(limit["time_limit"])
         cid = f"{scenario}/{raw['key']}"
-        instruction = t["paraphrases"][raw["paraphrase"] - 1]
+        # A generated case carries its own instruction (one per layout).
+        instruction = raw.get("instruction") or t["paraphrases"][raw["paraphrase"] - 1]
         formula = t["reference_stl"][inst.name]
         starts = _points(raw["starts"]) or ()
         goals = _points(raw.get("goals"))
@@ -199,7 +204,7 @@ def _cases(scenario: str) -> tuple[Case, ...]:
                 paraphrase=raw["paraphrase"],
                 draw=raw["draw"],
                 instruction=instruction,
-                base_instruction=t["base_instruction"],
+                base_instruction=raw.get("instruction") or t["base_instruction"],
                 reference_stl=formula,
                 starts=starts,
                 goals=goals,
@@ -262,14 +267,17 @@ def case_for(scenario: str, key: int | str) -> Case:
     return cases[idx]
 
 
-def counts() -> dict[str, int]:
-    """Number of cases per scenario."""
-    return {name: len(_cases(name)) for name in scenario_names()}
+def counts(tier: str | None = "fixed") -> dict[str, int]:
+    """Number of cases per scenario of a tier (default: the fixed scenarios; ``None``: all,
+    which generates every procedural level's cases)."""
+    return {name: len(_cases(name)) for name in scenario_names(tier)}
 
 
-def total() -> int:
-    """Number of distinct cases: 1,400 (HouseWorld1 and HouseWorld2 share their 200)."""
-    return sum(len(_cases(members[0])) for members in groups().values())
+def total(tier: str | None = "fixed") -> int:
+    """Number of distinct cases of a tier: 1,400 for the paper's (HouseWorld1 and
+    HouseWorld2 share their 200)."""
+    names = set(scenario_names(tier))
+    return sum(len(_cases(m[0])) for m in groups().values() if m[0] in names)
 
 
 def _limit_text(case: Case) -> str:

@@ -10,10 +10,11 @@ from autotamp_envs.registry import get_scenario, scenario_class, scenario_names
 from autotamp_envs.scenario import Scenario
 
 
-def groups() -> dict[str, tuple[str, ...]]:
-    """Dataset group -> its registered scenarios, in registration order."""
+def groups(tier: str | None = None) -> dict[str, tuple[str, ...]]:
+    """Dataset group -> its registered scenarios, in registration order (``tier``: only
+    that tier's scenarios, as ``registry.scenario_names``)."""
     out: dict[str, list[str]] = {}
-    for name in scenario_names():
+    for name in scenario_names(tier):
         out.setdefault(scenario_class(name).group(), []).append(name)
     return {g: tuple(names) for g, names in out.items()}
 
