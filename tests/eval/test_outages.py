@@ -231,6 +231,7 @@ def test_a_second_concurrent_run_refuses_and_names_the_first(tmp_path):
     assert first.returncode == 0 and len(lines) == 6  # no pair run twice
 
 
+@pytest.mark.slow
 def test_resume_with_other_arguments_needs_force(tmp_path):
     out = tmp_path / "run"
     base = ["eval", "--scenario", "Wall", "--no-pictures", "--out", str(out)]

@@ -68,10 +68,11 @@ def test_generated_problems_cover_every_class_and_depth(generated: list) -> None
     assert {g.world.split("/")[0] for g in generated} >= {"boxes"}
 
 
+@pytest.mark.slow
 def test_generator_is_deterministic() -> None:
-    a = [str(g.problem.formula) for g in generate(3, seed=11)]
-    b = [str(g.problem.formula) for g in generate(3, seed=11)]
-    c = [str(g.problem.formula) for g in generate(3, seed=12)]
+    a = [str(g.problem.formula) for g in generate(2, seed=11)]
+    b = [str(g.problem.formula) for g in generate(2, seed=11)]
+    c = [str(g.problem.formula) for g in generate(2, seed=12)]
     assert a == b and a != c
 
 

@@ -39,6 +39,7 @@ def feed(mon: OnlineMonitor, trajs: list[np.ndarray], a: int, b: int) -> float:
     return mon.update(part if len(trajs) > 1 else part[0])
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(streams())
 def test_equals_offline_robustness_after_every_update(case: tuple) -> None:
