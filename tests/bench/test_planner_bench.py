@@ -45,3 +45,17 @@ def test_bench_runs_and_writes_rows(tmp_path: Path, capsys) -> None:
     assert summary["solved"] == summary["verified_in_sim"] == 3
     assert all(r["sim_success"] and r["solved"] for r in data["rows"])
     assert "Wall" in capsys.readouterr().out
+
+
+def test_recurrence_and_depot_sources_run_and_write_rows(tmp_path: Path, capsys) -> None:
+    for source, group in (("recurrences", "shape"), ("depot", "robots")):
+        out = tmp_path / f"{source}.json"
+        args = ["--source", source, "--cases", "2", "--timeout", "20", "--json", str(out)]
+        assert bench.main([*args, "--quiet"]) == 0
+        data = json.loads(out.read_text())
+        assert len(data["rows"]) == 2
+        assert all(r["solved"] for r in data["rows"]), [r["message"] for r in data["rows"]]
+        assert group in data["tables"] and data["tables"]["all"][0]["problems"] == 2
+    depot_rows = json.loads((tmp_path / "depot.json").read_text())["rows"]
+    assert all(sum(r["split"]) == r["pickups"] for r in depot_rows)
+    assert "balanced share" in capsys.readouterr().out
