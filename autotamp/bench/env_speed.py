@@ -28,9 +28,12 @@ import statistics
 import time
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
 import autotamp_envs
+from autotamp.bench import bench_parser
+from autotamp.plugins import add_plugin_option, preload_plugins
 
 
 def time_waypoint_step(scenario: str, repeats: int, seed: int) -> dict[str, float]:
@@ -102,8 +105,6 @@ def time_substeps(env: Any, repeats: int) -> float:
 
 def time_vector(scenario: str, steps: int, seed: int, workers: int = 2) -> dict[str, float]:
     """``AsyncVectorEnv`` of ``workers`` copies of the gym id: environment steps per second."""
-    import gymnasium as gym
-
     env_id = autotamp_envs.env_id(scenario)
     make = [lambda: gym.make(env_id, control="velocity", observation="array")] * workers
     venv = gym.vector.AsyncVectorEnv(make)
@@ -137,9 +138,10 @@ def time_mpe2(steps: int, seed: int) -> dict[str, float] | None:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print the figures (``--json`` for one JSON object)."""
-    from autotamp.bench import bench_parser
-
+    if preload_plugins(argv, "autotamp bench env") is None:
+        return 2
     parser = bench_parser("autotamp bench env", __doc__)
+    add_plugin_option(parser)
     parser.add_argument(
         "--scenario",
         nargs="+",

@@ -18,6 +18,18 @@ from typing import Any
 
 import numpy as np
 
+from autotamp.eval.progress_bar import Progress
+from autotamp.eval.run_folder import results_path
+from autotamp.eval.runner import execute
+from autotamp.eval.slices import spread
+from autotamp.eval.store import ResultStore, settled
+from autotamp_envs import dataset, get_scenario
+from autotamp_envs.dataset.build import hand_made_plan, reference_plans
+from autotamp_envs.env import AutoTAMPParallelEnv
+from autotamp_envs.scenario import LIMIT_SPEED_FRACTION
+from planners import STLPlanner
+from planners.planning.nlp import clear_cache
+
 #: The job function the pool imports in each worker.
 JOB_FUNCTION = "autotamp.eval.sweep:sweep_case"
 #: The method name sweep rows carry in the results file.
@@ -27,36 +39,38 @@ _PLANNER: Any = None
 _SHAPE: list[Any] = [None]
 
 
-def _planner(shape: tuple[Any, ...], timeout: float) -> Any:
+def _planner(shape: tuple[Any, ...], timeout: float, max_expansions: int | None = None) -> Any:
     """One planner per worker, kept while the task stays the same.
 
     Built NLPs are cached per formula and grid; a long formula's take gigabytes
     (HouseWorld task 10), so the cache is dropped when the task changes.
     """
     global _PLANNER
-    if _PLANNER is None or _PLANNER.timeout != timeout or shape != _SHAPE[0]:
-        from planners import STLPlanner
-        from planners.planning.nlp import clear_cache
-
+    if (
+        _PLANNER is None
+        or _PLANNER.timeout != timeout
+        or _PLANNER.options.max_expansions != max_expansions
+        or shape != _SHAPE[0]
+    ):
         clear_cache()
         gc.collect()
-        _PLANNER = STLPlanner(seed=0, timeout=timeout)
+        _PLANNER = STLPlanner(seed=0, timeout=timeout, max_expansions=max_expansions)
         _SHAPE[0] = shape
     return _PLANNER
 
 
-def solve_case(scenario: str, case_id: str | int, *, timeout: float = 30.0) -> dict[str, Any]:
+def solve_case(
+    scenario: str, case_id: str | int, *, timeout: float = 30.0, max_expansions: int | None = None
+) -> dict[str, Any]:
     """Plan one case's reference STL under its limit and execute the plan in its env.
 
     The planner runs first on its own; only if it finds no plan are the case's
     reference plans (its hand-made plan, then the plan behind its limit) handed
     to ``STLPlanner.refine`` as seeds, and the row says so (``seeded``, ``seed``).
+    ``max_expansions`` plans on a work budget (the same row on any machine).
     """
-    from autotamp_envs import dataset, get_scenario
-    from autotamp_envs.env import AutoTAMPParallelEnv
-
     case = dataset.case_for(scenario, case_id)
-    planner = _planner((scenario, case.instance, case.task_number), timeout)
+    planner = _planner((scenario, case.instance, case.task_number), timeout, max_expansions)
     sc = get_scenario(scenario)
     problem = sc.planning_problem(case.reference_stl, case.task)
     t0 = time.perf_counter()
@@ -101,10 +115,6 @@ def _seeded(planner: Any, scenario: str, case: Any, problem: Any) -> tuple[Any, 
     """``STLPlanner.refine`` from the case's reference plans: its hand-made plan, then the
     fastest verified ones (the planner at 0.8 vmax and the hand-made plan, shortest
     first). ``(None, "")`` where the case has neither."""
-    from autotamp_envs import get_scenario
-    from autotamp_envs.dataset.build import hand_made_plan, reference_plans
-    from autotamp_envs.scenario import LIMIT_SPEED_FRACTION
-
     sc = get_scenario(scenario)
     group = type(sc).group()
     raw = {
@@ -148,12 +158,6 @@ def sweep(
     Rows go to ``OUT/results.jsonl``; rerunning resumes. Returns 0 when every
     case succeeded, 1 otherwise (the failures are printed).
     """
-    from autotamp.eval.progress_bar import Progress
-    from autotamp.eval.runner import execute
-    from autotamp.eval.slices import spread
-    from autotamp.eval.store import ResultStore, settled
-    from autotamp_envs import dataset
-
     work = []
     for name in scenarios:
         cases = dataset.load(name)
@@ -168,7 +172,7 @@ def sweep(
                     "planner_timeout": timeout,
                 }
             )
-    store = ResultStore(Path(out) / "results.jsonl")
+    store = ResultStore(results_path(out))
     t0 = time.perf_counter()
     execute(
         work,

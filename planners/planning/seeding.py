@@ -21,15 +21,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planners.planning.allocation import State, candidate_splits
 from planners.planning.geometry import interpolate, segments_hit_boxes, shrink_box
 from planners.planning.problem import PlanningProblem
 from planners.planning.reading import Target, TaskReading
-from planners.planning.roadmap import Roadmap
+from planners.planning.roadmap import Roadmap, make_roadmap
 from planners.planning.verify import hold_until, required_duration
 from planners.stl.formula import EachAgent, Finally, Formula
 from planners.stl.robustness import robustness_of_parts
-
-State = tuple[tuple[int, ...], ...]
 
 
 @dataclass
@@ -48,6 +47,9 @@ class Candidate:
     # responses, which a longer sequence may or may not mend
     hard: int = 0
     sequence: State | None = None  # the visits the plan makes, where more than ``state``
+    # robot-robot time in conflict (seconds, summed over pairs closer than two radii plus
+    # the margin) of the plans as built, each robot on its own: ranks satisfying seeds
+    conflicts: float = 0.0
 
     @property
     def visits(self) -> State:
@@ -130,7 +132,7 @@ class SeedBuilder:
                 for name in sorted(blocked)
             ]
             boxes = np.vstack([self.hard, *extra]) if extra else self.hard
-            rm = Roadmap(boxes, self.workspace, self.problem.scale, self.deadline)
+            rm = make_roadmap(boxes, self.workspace, self.problem.scale, self.deadline)
             self._roadmaps[blocked] = rm
         return rm
 
@@ -578,7 +580,27 @@ class SeedBuilder:
         if over > 0:
             violation -= over * self.problem.vmax
             rho = min(rho, -over * self.problem.vmax)
-        return Candidate(state, plans, rho, violation, duration, source, late=over > 0, hard=hard)
+        cand = Candidate(state, plans, rho, violation, duration, source, late=over > 0, hard=hard)
+        if prob.n_agents > 1:
+            cand.conflicts = conflict_time(traj, self.clearance + prob.radius)
+        return cand
+
+
+def conflict_time(traj: list[np.ndarray], distance: float) -> float:
+    """Seconds, summed over robot pairs, during which two robots sampled on one time grid
+    (rows ``x, y, t``) are closer than ``distance``: how much the prioritised search will
+    have to resolve (zero for plans that never meet)."""
+    if len(traj) < 2 or traj[0].shape[0] < 2:
+        return 0.0
+    times = traj[0][:, 2]
+    dt = np.diff(times)
+    pos = np.stack([w[:, :2] for w in traj])  # (robots, samples, 2)
+    total = 0.0
+    for i in range(len(traj) - 1):
+        gap = np.linalg.norm(pos[i + 1 :] - pos[i][None], axis=2)  # (others, samples)
+        close = gap < distance
+        total += float(np.sum((close[:, 1:] | close[:, :-1]) * dt[None, :]))
+    return total
 
 
 def _eventual(formula: Formula) -> bool:
@@ -637,6 +659,7 @@ def beam_search(
     deadline: float,
     max_solutions: int = 3,
     branching: int = 8,
+    max_expansions: int | None = None,
 ) -> Iterator[Candidate]:
     """Yield satisfying candidates (exact robustness > 0) best-first; the best failures last.
 
@@ -645,7 +668,15 @@ def beam_search(
     the formula makes some region lift avoidances (``!a U b``: a *bridge*),
     a level may also append the bridge and then the target, so that routes
     that must pass a hub between rooms (``G (enter(a) -> (!rest U enter(hub)))``)
-    are reachable without the hub ever looking good on its own.
+    are reachable without the hub ever looking good on its own. Before the first level a
+    few complete candidates are judged (:func:`planners.planning.allocation.candidate_splits`
+    and, with several robots, :func:`balanced_state`); with several robots, satisfying
+    children whose robots meet are offered after those whose robots never do.
+
+    The search stops at ``deadline`` (a ``time.perf_counter()`` value) or after
+    ``max_expansions`` evaluated child states, whichever comes first: with a
+    far deadline, the count alone decides, so the result does not depend on
+    the machine's speed.
     """
     prob = builder.problem
     n = prob.n_agents
@@ -658,26 +689,37 @@ def beam_search(
     root = builder.evaluate(start, "search")
     seen: set[State] = {start}
     found = 0
+    budget = math.inf if max_expansions is None else max_expansions
+    expanded = 0
     best: Candidate | None = root
     if root is not None and root.robustness > 0:
         found += 1
         yield root
     frontier = [root] if root is not None else []
-    split = balanced_state(builder)
-    if split is not None and split not in seen:
-        seen.add(split)
+    # complete candidates first: the earliest-finish splits (roadmap travel times) and,
+    # with several robots, the balanced tours (shortest longest tour); an unsatisfying one
+    # stays open to the beam's own levels (not marked seen)
+    splits: list[State | None] = list(candidate_splits(builder, deadline)) if targets else []
+    if n > 1:
+        splits.append(balanced_state(builder))
+    for split in splits:
+        if split is None or split in seen:
+            continue
         cand = builder.evaluate(split, "search")
-        if cand is not None:
-            if best is None or cand.key < best.key:
-                best = cand
-            if cand.robustness > 0:
-                found += 1
-                yield cand
-                if found >= max_solutions:
-                    return
-            frontier.append(cand)
+        if cand is None:
+            continue
+        if cand.robustness > 0:
+            seen.add(split)
+            found += 1
+            yield cand
+            if found >= max_solutions:
+                return
+        elif best is None or cand.key < best.key:
+            best = cand
     for _depth in range(max_depth):
         if not frontier or time.perf_counter() > deadline or found >= max_solutions:
+            break
+        if expanded >= budget:
             break
         children: list[Candidate] = []
         for cand in frontier:
@@ -691,7 +733,13 @@ def beam_search(
             fresh.sort(key=lambda c: builder.append_cost(cand, c))
             bridged.sort(key=lambda c: builder.append_cost(cand, c))
             fresh = fresh[:branching] + list(dict.fromkeys(bridged))[: max(1, branching // 2)]
+            # several robots: a parent's satisfying children whose robots meet are offered
+            # after those whose robots never do, fewest conflicts first
+            held: list[Candidate] = []
             for child_state in fresh:
+                if expanded >= budget:
+                    break
+                expanded += 1
                 seen.add(child_state)
                 child = builder.evaluate(child_state, "search")
                 if child is None:
@@ -699,13 +747,22 @@ def beam_search(
                 if best is None or child.key < best.key:
                     best = child
                 if child.robustness > 0:
-                    found += 1
-                    yield child
-                    if found >= max_solutions:
-                        return
+                    if n > 1 and child.conflicts > 0:
+                        held.append(child)
+                    else:
+                        found += 1
+                        yield child
+                        if found >= max_solutions:
+                            return
                 children.append(child)
                 if time.perf_counter() > deadline:
                     break
+            held.sort(key=lambda c: (c.crossings, c.conflicts, c.duration))
+            for child in held:
+                found += 1
+                yield child
+                if found >= max_solutions:
+                    return
         # half the beam by the total violation, half by ordering: either alone loses
         # tasks the other solves (responses G (a -> F b) look bad until b is appended;
         # hub orders look good too early by the total)
