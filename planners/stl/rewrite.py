@@ -130,13 +130,13 @@ def _push(node: Formula, negated: bool) -> Formula:
             return _response(kids)
         return _join(kids, And)
     if isinstance(node, Implies):
-        if negated:
-            return And(_push(node.left, False), _push(node.right, True))
+        if negated:  # a & !b, flattened like any conjunction
+            return _push(And(node.left, Not(node.right)), False)
         return Implies(_push(node.left, False), _push(node.right, False))
     if isinstance(node, Equiv):
         a, b = node.left, node.right
-        if negated:
-            return Or(And(_push(a, False), _push(b, True)), And(_push(a, True), _push(b, False)))
+        if negated:  # a & !b | !a & b, flattened like any disjunction
+            return _push(Or(And(a, Not(b)), And(Not(a), b)), False)
         return Equiv(_push(a, False), _push(b, False))
     if isinstance(node, (Finally, Globally)):
         dual = Globally if isinstance(node, Finally) else Finally
