@@ -13,7 +13,6 @@ checker and the feedback.
 from __future__ import annotations
 
 import copy
-import math
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
@@ -28,8 +27,9 @@ from autotamp_envs.checker import Outcome
 from autotamp_envs.control import CONTROLS, Control, StepResult, VelocityControl, WaypointControl
 from autotamp_envs.observation import OBSERVATIONS, ArrayObservation, DictObservation
 from autotamp_envs.plans import MAX_WAYPOINTS
+from autotamp_envs.registry import get_scenario
 from autotamp_envs.reward import REWARDS, step_reward, task_potential
-from autotamp_envs.scenario import Instance, Scenario, Task
+from autotamp_envs.scenario import Instance, Scenario, Task, max_velocity_steps
 from autotamp_envs.sim import World
 from autotamp_envs.text import describe, feedback_lines
 
@@ -40,20 +40,7 @@ RENDER_MODES = ("rgb_array", "human")
 def _scenario(scenario: str | Scenario) -> Scenario:
     if isinstance(scenario, Scenario):
         return scenario
-    from autotamp_envs import get_scenario
-
     return get_scenario(scenario)
-
-
-def max_velocity_steps(scenario: Scenario, step_dt: float) -> int:
-    """Steps of the longest velocity episode: the longest time allowed over ``step_dt``."""
-    limits = [i.time_limit for i in scenario.instances]
-    longest = (
-        max(limits)
-        if scenario.hard_time_limit and all(t is not None for t in limits)
-        else scenario.horizon
-    )
-    return math.ceil(longest / step_dt - 1e-9)
 
 
 def _case_key(options: Any) -> int | str | None:

@@ -34,9 +34,12 @@ import statistics
 import time
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
 import autotamp_envs
+from autotamp.bench import bench_parser
+from autotamp.plugins import add_plugin_option, preload_plugins
 
 
 def time_waypoint_step(scenario: str, repeats: int, seed: int) -> dict[str, float]:
@@ -114,8 +117,6 @@ def time_substeps(env: Any, repeats: int) -> float:
 def time_vector(scenario: str, steps: int, seed: int, num_envs: int = 64) -> dict[str, float]:
     """The native vector env, zero commands (resets included): env steps per second; and
     the pymunk floor: ``num_envs`` worlds, each step's substeps of ``Space.step`` alone."""
-    import gymnasium as gym
-
     venv = gym.make_vec(
         autotamp_envs.env_id(scenario),
         num_envs=num_envs,
@@ -165,9 +166,10 @@ def time_mpe2(steps: int, seed: int) -> dict[str, float] | None:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print the figures (``--json`` for one JSON object)."""
-    from autotamp.bench import bench_parser
-
+    if preload_plugins(argv, "autotamp bench env") is None:
+        return 2
     parser = bench_parser("autotamp bench env", __doc__)
+    add_plugin_option(parser)
     parser.add_argument(
         "--scenario",
         nargs="+",

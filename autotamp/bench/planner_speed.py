@@ -34,12 +34,25 @@ from typing import Any
 
 import numpy as np
 
+import autotamp_envs
+from autotamp.bench import bench_parser
+from autotamp.bench.random_problems import generate
+from autotamp.bench.rewrites import rewrites
 from autotamp.eval.slices import spread
+from autotamp.plugins import add_plugin_option, preload_plugins
+from autotamp_envs import dataset, scenario_names
+from autotamp_envs.checker import check
+from autotamp_envs.scenarios.houseworld import TASK_FORMULAS
+from autotamp_envs.sim import execute_plans
+from planners.planning import STLPlanner
 
 
 @dataclass
-class Case:
-    """One reference problem: a scenario task and the formula to plan for."""
+class BenchProblem:
+    """One problem the benchmark plans: a scenario's task and the formula to plan for.
+
+    (Not a dataset case, :class:`autotamp_envs.dataset.Case`: several cases that differ
+    only in their paraphrase are one problem here.)"""
 
     scenario: str
     instance: int
@@ -49,13 +62,10 @@ class Case:
     formula: str
 
 
-def reference_cases(name: str, cases: int, seed: int, source: str = "auto") -> list[Case]:
+def reference_cases(name: str, cases: int, seed: int, source: str = "auto") -> list[BenchProblem]:
     """The problems of one scenario: dataset cases (``source`` "dataset", or "auto" when the
     dataset is there), else the scenario's default task and the HouseWorld task types on
     ``cases`` start draws per instance."""
-    import autotamp_envs
-    from autotamp_envs.scenarios.houseworld import TASK_FORMULAS
-
     if source in ("auto", "dataset"):
         found = _dataset_cases(name, cases)
         if found is not None:
@@ -63,28 +73,26 @@ def reference_cases(name: str, cases: int, seed: int, source: str = "auto") -> l
         if source == "dataset":
             raise RuntimeError("no dataset of cases (autotamp_envs.dataset) is available")
     sc = autotamp_envs.get_scenario(name)
-    out: list[Case] = []
+    out: list[BenchProblem] = []
     for i in range(len(sc.instances)):
         for k in range(cases):
             rng = np.random.default_rng([seed, i, k])
             task = sc.default_task(i, rng)
-            out.append(Case(name, i, k, "default", task, task.formula))
+            out.append(BenchProblem(name, i, k, "default", task, task.formula))
             if name == "HouseWorld1":
                 for number, formula in TASK_FORMULAS.items():
                     label = f"task{number:02d}"
                     if formula != task.formula:
-                        out.append(Case(name, i, k, label, task, formula))
+                        out.append(BenchProblem(name, i, k, label, task, formula))
     return out
 
 
-def _dataset_cases(name: str, cases: int) -> list[Case] | None:
+def _dataset_cases(name: str, cases: int) -> list[BenchProblem] | None:
     """Distinct planning problems of the dataset (paraphrases of one task share one),
     ``cases`` of them spread evenly over the list (0: all); None without a dataset."""
     try:
-        from autotamp_envs import dataset  # type: ignore[attr-defined]
-
         loaded = dataset.load(name)
-    except (ImportError, AttributeError, OSError, KeyError, ValueError):
+    except (OSError, KeyError, ValueError):
         return None
     unique: dict[tuple, Any] = {}
     for c in loaded:
@@ -93,18 +101,15 @@ def _dataset_cases(name: str, cases: int) -> list[Case] | None:
     picked = list(unique.values())
     picked = [picked[k] for k in spread(len(picked), cases or None)]
     return [
-        Case(name, c.instance, c.draw, f"t{c.task_number:02d}", c.task, c.task.formula)
+        BenchProblem(name, c.instance, c.draw, f"t{c.task_number:02d}", c.task, c.task.formula)
         for c in picked
     ]
 
 
 def run_case(
-    case: Case, *, timeout: float, seed: int, simulate: bool, polish: bool = False
+    case: BenchProblem, *, timeout: float, seed: int, simulate: bool, polish: bool = False
 ) -> dict[str, Any]:
     """Plan one case, execute the plan in the simulation, judge it; one JSON-able row."""
-    import autotamp_envs
-    from planners.planning import STLPlanner
-
     sc = autotamp_envs.get_scenario(case.scenario)
     problem = sc.planning_problem(case.formula, case.task)
     result = STLPlanner(seed=seed, timeout=timeout, polish=polish).solve(problem)
@@ -132,11 +137,10 @@ def run_case(
     return row
 
 
-def simulate_plan(sc: Any, case: Case, problem: Any, plans: list[np.ndarray]) -> dict[str, Any]:
+def simulate_plan(
+    sc: Any, case: BenchProblem, problem: Any, plans: list[np.ndarray]
+) -> dict[str, Any]:
     """Execute plans the way an environment step does and judge them with its checker."""
-    from autotamp_envs.checker import check
-    from autotamp_envs.sim import execute_plans
-
     world = sc.build_world(case.task)
     trajectories = execute_plans(world, plans)
     outcome = check(
@@ -192,10 +196,10 @@ def format_table(summary: list[dict[str, Any]]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark, print the table, write the rows (``--json``)."""
-    from autotamp.bench import bench_parser
-    from autotamp_envs import scenario_names
-
+    if preload_plugins(argv, "autotamp bench planner") is None:
+        return 2
     parser = bench_parser("autotamp bench planner", __doc__)
+    add_plugin_option(parser)
     parser.add_argument(
         "--scenario",
         action="append",
@@ -211,11 +215,13 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument(
         "--source",
-        choices=("auto", "dataset", "reference", "random", "rewrites"),
+        choices=("auto", "dataset", "reference", "random", "rewrites", "recurrences", "depot"),
         default="auto",
         help="dataset cases (auto: when the dataset exists), reference problems, random "
-        "satisfiable problems (--cases of them) or rewrites of the dataset's reference "
-        "formulas (on --cases distinct problems per scenario) [auto]",
+        "satisfiable problems (--cases of them), rewrites of the dataset's reference "
+        "formulas (on --cases distinct problems per scenario) or recurring visits mixed "
+        "with other goals (--cases problems, judged by rtamt where installed) or depots "
+        "(each robot that picks up must reach a drop-off; --cases layouts) [auto]",
     )
     parser.add_argument(
         "--formula",
@@ -234,13 +240,26 @@ def main(argv: list[str] | None = None) -> int:
         "--polish", action="store_true", help="run the NLP on every seed (planner polish=True)"
     )
     parser.add_argument("--quiet", action="store_true", help="no per-problem lines")
+    parser.add_argument(
+        "--scale",
+        action="store_true",
+        help="the scale curves instead: planner time against map size, robots and task "
+        "length on generated mazes and depots (--cases seeds per point, default 2)",
+    )
     args = parser.parse_args(argv)
+    if args.scale:
+        return _report(run_scale(args, []), args)
     if args.cases < 0 or (args.cases == 0 and args.source == "reference"):
         parser.error("--cases must be at least 1 (0 = all dataset cases)")
     names = args.scenario or list(scenario_names())
-    if args.source in ("random", "rewrites"):
-        run = run_random if args.source == "random" else run_rewrites
-        return _report(run(args, names), args)
+    runs = {
+        "random": run_random,
+        "rewrites": run_rewrites,
+        "recurrences": run_recurrences,
+        "depot": run_depot,
+    }
+    if args.source in runs:
+        return _report(runs[args.source](args, names), args)
     rows: list[dict[str, Any]] = []
     t0 = time.perf_counter()
     for name in names:
@@ -291,13 +310,22 @@ def contract(timeout: float) -> float:
     return timeout + max(1.0, 0.1 * timeout)
 
 
-def solve_row(problem: Any, timeout: float, seed: int, **labels: Any) -> dict[str, Any]:
-    """Solve one problem; a JSON-able row with ``labels``, the outcome and the timing."""
-    from planners.planning import STLPlanner
-
+def solve_row(
+    problem: Any,
+    timeout: float,
+    seed: int,
+    options: dict | None = None,
+    *,
+    keep: list | None = None,
+    **labels: Any,
+) -> dict[str, Any]:
+    """Solve one problem; a JSON-able row with ``labels``, the outcome and the timing (the
+    result itself appended to ``keep`` where given)."""
     t0 = time.perf_counter()
-    result = STLPlanner(seed=seed, timeout=timeout).solve(problem)
+    result = STLPlanner(seed=seed, timeout=timeout, **(options or {})).solve(problem)
     wall = time.perf_counter() - t0
+    if keep is not None:
+        keep.append(result)
     return {
         **labels,
         "agents": problem.n_agents,
@@ -359,8 +387,6 @@ def _progress(row: dict[str, Any], quiet: bool, *labels: str) -> None:
 
 def run_random(args: argparse.Namespace, names: list[str]) -> tuple[list[dict], dict]:
     """``--cases`` (default 500 when 5 is left) random satisfiable problems, solved."""
-    from autotamp.bench.random_problems import generate
-
     count = 500 if args.cases in (0, 5) else args.cases
     rows = []
     for k, g in enumerate(generate(count, args.seed)):
@@ -383,11 +409,89 @@ def run_random(args: argparse.Namespace, names: list[str]) -> tuple[list[dict], 
     return rows, tables
 
 
+def run_recurrences(args: argparse.Namespace, names: list[str]) -> tuple[list[dict], dict]:
+    """``--cases`` (default 60 when 5 is left) problems with recurring visits, solved; a
+    plan counts as solved when the planner verified it and rtamt (where installed) agrees."""
+    from autotamp.bench.recurring_problems import generate, rtamt_robustness
+    from planners.planning import STLPlanner
+
+    count = 60 if args.cases in (0, 5) else args.cases
+    rows = []
+    for k, g in enumerate(generate(count, args.seed)):
+        t0 = time.perf_counter()
+        result = STLPlanner(seed=args.seed, timeout=args.timeout).solve(g.problem)
+        wall = time.perf_counter() - t0
+        judged = rtamt_robustness(g.problem, result.waypoints) if result.waypoints else False
+        row = {
+            "index": k,
+            "world": g.world,
+            "map": g.world.split("/")[0],
+            "shape": g.shape,
+            "goals": "+".join(g.goals) or "-",
+            "robots": g.problem.n_agents,
+            "formula": str(g.problem.formula),
+            "status": result.status,
+            "verified": result.solved,
+            "rtamt": judged,
+            "solved": result.solved and judged is not False,
+            "robustness": result.robustness,
+            "solve_time": wall,
+            "over_contract": wall > contract(args.timeout),
+            "mechanism": result.mechanism,
+            "message": result.message,
+        }
+        rows.append(row)
+        _progress(row, args.quiet, "shape", "robots", "map")
+    tables = {key: grouped(rows, key) for key in ("shape", "robots", "map")}
+    tables["all"] = grouped([{**r, "all": "all"} for r in rows], "all")
+    return rows, tables
+
+
+def run_depot(args: argparse.Namespace, names: list[str]) -> tuple[list[dict], dict]:
+    """``--cases`` (default 40 when 5 is left) depot layouts, 2-8 robots and 4-12 pickups;
+    each row also has the pickups per robot and the makespan against a balanced split."""
+    from autotamp.bench.depot import generate, pickups_per_robot
+
+    count = 40 if args.cases in (0, 5) else args.cases
+    rows = []
+    for k, d in enumerate(generate(count, args.seed)):
+        kept: list = []
+        row = solve_row(
+            d.problem,
+            args.timeout,
+            args.seed,
+            keep=kept,
+            index=k,
+            robots=d.robots,
+            pickups=d.pickups,
+        )
+        result = kept[0]
+        split = pickups_per_robot(d.problem, result)
+        row.update(
+            size=f"{d.robots}x{d.pickups}",
+            split=split,
+            most=max(split, default=0),
+            balanced=math.ceil(d.pickups / d.robots),
+            makespan=result.duration if result.solved else math.nan,
+        )
+        rows.append(row)
+        if not args.quiet:
+            print(
+                f"{row['size']:<6} {row['status']:<8} {row['solve_time']:7.3f}s "
+                f"split={split} makespan={row['makespan']:.1f} {row['mechanism']}",
+                flush=True,
+            )
+    tables = {key: grouped(rows, key) for key in ("robots", "pickups")}
+    tables["all"] = grouped([{**r, "all": "all"} for r in rows], "all")
+    solved = [r for r in rows if r["solved"]]
+    if solved:
+        even = sum(r["most"] <= r["balanced"] for r in solved)
+        print(f"\nsolved depots whose busiest robot has the balanced share: {even}/{len(solved)}")
+    return rows, tables
+
+
 def run_rewrites(args: argparse.Namespace, names: list[str]) -> tuple[list[dict], dict]:
     """Each reference problem (``--cases`` per scenario) with its formula and every rewrite."""
-    import autotamp_envs
-    from autotamp.bench.rewrites import rewrites
-
     rows = []
     for name in names:
         sc = autotamp_envs.get_scenario(name)
@@ -406,6 +510,41 @@ def run_rewrites(args: argparse.Namespace, names: list[str]) -> tuple[list[dict]
                 rows.append(row)
                 _progress(row, args.quiet, "scenario", "kind")
     tables = {key: grouped(rows, key) for key in ("kind", "scenario")}
+    return rows, tables
+
+
+def run_scale(args: argparse.Namespace, names: list[str]) -> tuple[list[dict], dict]:
+    """The scale curves (``autotamp.bench.scale_worlds.CURVES``): planner time against map
+    size, robots and task length, on ``--cases`` seeds of generated mazes and depots.
+    Plans are not executed (no environment has these maps) and have no waypoint limit."""
+    from autotamp.bench.scale_worlds import CURVES, generate
+
+    cases = 2 if args.cases == 5 else max(args.cases, 1)
+    rows = []
+    for curve, points in CURVES.items():
+        for size, robots, tasks in points:
+            for family in ("maze", "depot"):
+                for k in range(cases):
+                    world = generate(family, size, robots, tasks, args.seed + k)
+                    row = solve_row(
+                        world.problem,
+                        args.timeout,
+                        args.seed,
+                        {"max_waypoints": None},
+                        curve=curve,
+                        point=f"s{size:02d} r{robots:02d} t{tasks:02d}",
+                        family=family,
+                        walls=world.walls,
+                        size=size,
+                    )
+                    rows.append(row)
+                    _progress(row, args.quiet, "curve", "point", "family", "walls")
+    tables = {}
+    for curve in CURVES:  # points: map size (cells per side or shelf rows), robots, tasks
+        tables[curve] = grouped(
+            [{**r, curve: r["point"]} for r in rows if r["curve"] == curve], curve
+        )
+    tables["family"] = grouped(rows, "family")
     return rows, tables
 
 

@@ -31,6 +31,7 @@ import numpy as np
 
 from planners.planning.geometry import interpolate
 from planners.planning.nlp import (
+    MAX_WALL_TIME,
     cached_nlp,
     choose_directions,
     choose_faces,
@@ -38,10 +39,16 @@ from planners.planning.nlp import (
     predicted_rho_build,
 )
 from planners.planning.problem import PlanningProblem, inside_box
-from planners.planning.reading import normal_form, read_task
+from planners.planning.reading import read_task
 from planners.planning.result import PlanResult
 from planners.planning.roadmap import RoadmapTimeout
-from planners.planning.seeding import Candidate, SeedBuilder, beam_search, region_margin
+from planners.planning.seeding import (
+    Candidate,
+    SeedBuilder,
+    beam_search,
+    rebalance,
+    region_margin,
+)
 from planners.planning.verify import (
     Verification,
     compact,
@@ -51,7 +58,12 @@ from planners.planning.verify import (
     retimed,
     verify,
 )
+from planners.stl.rewrite import normal_form
 from planners.stl.robustness import smooth_error_bound
+
+SPARE_SEEDS = 3
+"""With several robots, satisfying seeds whose robots stay in conflict may be tried up to
+this many times ``max_seeds`` in all before the NLP takes over."""
 
 
 @dataclass
@@ -61,7 +73,10 @@ class PlannerOptions:
     Lengths are in workspace units; ``None`` means "derive from the problem".
     """
 
-    margin: float | None = None  # extra clearance beyond the radius (default 1% of the diagonal)
+    # extra clearance beyond the radius; default 1% of the diagonal, at most the radius
+    # (a robot's tracking error does not grow with the map: on a 30 m map 1% would
+    # close 1 m aisles)
+    margin: float | None = None
     speed_fraction: float = 0.9  # seeds move at this fraction of vmax
     beam_width: int = 4
     branching: int = 8  # children evaluated per beam state (nearest new legs first)
@@ -78,6 +93,12 @@ class PlannerOptions:
     multistart: int = 2  # perturbed restarts when no seed gives a verified plan
     hessian: str = "limited-memory"  # or "exact" (slow to build for long grids)
     max_iter: int = 150  # IPOPT iterations per solve
+    # A work budget: states the discrete search evaluates per pass. Given, the planner's
+    # time-driven cuts are off (the search's time shares, IPOPT's wall-time stop, NLP
+    # levels skipped or grids coarsened for the time left): its result does not depend on
+    # the machine's speed or load; the timeout only stops a run that overran it (status
+    # "timeout"). See docs/planner.md, "Work budgets".
+    max_expansions: int | None = None
     trust_region: float | None = None  # how far the NLP may move a seed point (10% of diag)
     length_weight: float = 1.0
     priorities: int = 3  # robot orders tried by the space-time conflict search
@@ -85,14 +106,23 @@ class PlannerOptions:
     good_robustness: float | None = None  # verified but below this: a fallback (rho_cap / 10)
 
 
+def default_margin(problem: PlanningProblem) -> float:
+    """The planner's extra clearance: 1% of the workspace diagonal, capped at the robot
+    radius (for robots of radius 0 the 1% alone)."""
+    wide = 0.01 * problem.scale
+    return min(wide, problem.radius) if problem.radius > 0 else wide
+
+
 class STLPlanner:
     """Plans timed waypoints satisfying an STL formula; see the module docstring.
 
     ``seed`` fixes every random choice (multi-start perturbations, priority
     orders), so equal inputs give equal plans unless the ``timeout`` cuts a
-    run short. Keep one planner for many calls: built NLPs are cached per
-    formula and problem shape (module-wide), and a repeated call on the same
-    problem starts from the last solution (a warm start).
+    run short; with a work budget (``max_expansions``, with ``max_iter``) no
+    time share cuts one either, only the timeout itself. Keep one planner for
+    many calls: built NLPs are cached per formula and problem shape
+    (module-wide), and a repeated call on the same problem starts from the
+    last solution (a warm start).
     """
 
     def __init__(self, *, seed: int = 0, timeout: float = 30.0, **options: Any) -> None:
@@ -105,6 +135,9 @@ class STLPlanner:
         self.seed = int(seed)
         self.timeout = float(timeout)
         self.options = PlannerOptions(**options)
+        budget = self.options.max_expansions
+        if budget is not None and not (isinstance(budget, int) and budget > 0):
+            raise ValueError(f"max_expansions must be a positive integer or None, got {budget!r}")
         self._warm: dict[tuple, list[np.ndarray]] = {}
 
     # --- public -----------------------------------------------------------------
@@ -164,10 +197,12 @@ class _Run:
         # seconds the last NLP level took (building its solver included): a level is not
         # started when less time is left, since a build cannot be interrupted
         self.level_cost = 0.0
+        # a work budget: counts decide where the search and the NLP stop, not the clock
+        self.by_work = self.opt.max_expansions is not None
         self.best: tuple[Verification, list[np.ndarray], str] | None = None
         self.stats: dict[str, Any] = {"seeds": [], "nlp": []}
         p = problem
-        self.margin = self.opt.margin if self.opt.margin is not None else 0.01 * p.scale
+        self.margin = self.opt.margin if self.opt.margin is not None else default_margin(p)
         # the search and the NLP work on an equivalent normal form (same exact robustness
         # on every plan within the horizon); plans are verified against p.formula
         self.formula = normal_form(p.formula, p.horizon)
@@ -258,7 +293,6 @@ class _Run:
         depth = self.opt.max_depth
         if depth is None:
             depth = len(self.reading.targets) + 3
-            depth += sum(max(t.repeats - 1, 0) for t in self.reading.targets)
         # warm start: the last solution for the same geometry, starts and goals (the
         # formula may have changed, as in the LLM methods' correction loops)
         warm_key = (
@@ -294,17 +328,33 @@ class _Run:
                 deadline=self.deadline,
             )
             share = (k + 1) / len(self.opt.visit_depths)
-            for cand in beam_search(
-                builder,
-                width=self.opt.beam_width,
-                max_depth=depth,
-                deadline=self.t0 + 0.5 * share * self.planner.timeout,
-                max_solutions=self.opt.max_seeds,
-                branching=self.opt.branching,
+            # seeds whose robots the space-time search cannot get past each other do not
+            # count towards max_seeds (up to SPARE_SEEDS times as many): another split
+            # of the targets may let them through
+            jammed = 0
+            for offered, cand in enumerate(
+                beam_search(
+                    builder,
+                    width=self.opt.beam_width,
+                    max_depth=depth,
+                    deadline=(
+                        self.deadline
+                        if self.by_work
+                        else self.t0 + 0.5 * share * self.planner.timeout
+                    ),
+                    max_solutions=self.opt.max_seeds * (1 + SPARE_SEEDS * (p.n_agents > 1)),
+                    branching=self.opt.branching,
+                    max_expansions=self.opt.max_expansions,
+                ),
+                start=1,
             ):
+                if p.n_agents > 1:  # a balanced split of the team's visits (makespan)
+                    budget = time.perf_counter() + 0.25 * max(self.left(), 0.0)
+                    cand = rebalance(builder, cand, budget)
                 plans, source = cand.waypoints, "search"
                 if p.n_agents > 1:
-                    plans, source = self.deconflict(builder, cand)
+                    plans, source, stuck = self.deconflict(builder, cand)
+                    jammed += stuck
                 if k:
                     source += "(shallow)"
                 self.stats["seeds"].append(
@@ -317,7 +367,7 @@ class _Run:
                     if out is not None:
                         return done(out)
                 pending.append((plans, source))
-                if self.left() <= 0:
+                if self.left() <= 0 or offered - jammed >= self.opt.max_seeds:
                     break
             evaluations += builder.evaluations
             self.stats["search_evaluations"] = evaluations
@@ -401,7 +451,7 @@ class _Run:
         # a build cannot be interrupted: a grid whose robustness build is predicted not
         # to fit in half the time left is made coarser (the prediction is linear in it)
         estimate = predicted_rho_build(self.formula, len(times), p.n_agents)
-        if estimate > 0.5 * self.left():
+        if not self.by_work and estimate > 0.5 * self.left():
             shrink = max(0.5 * self.left(), 0.0) / estimate
             points = max(self.opt.min_points, int((len(times) - 1) * shrink))
             times = grid_from_seed(
@@ -437,7 +487,7 @@ class _Run:
         ubx[:-1] = np.minimum(ubx[:-1], flat0 + delta)
         n_faces = min(self.opt.faces_per_segment, obstacles.shape[0])
         for level, mult in enumerate(levels):
-            if self.left() <= self.level_cost:
+            if self.left() <= (0.0 if self.by_work else self.level_cost):
                 self.stats.setdefault("nlp_skipped", 0)
                 self.stats["nlp_skipped"] += 1
                 return None
@@ -452,7 +502,8 @@ class _Run:
                 n_faces,
                 hessian=self.opt.hessian,
                 max_iter=self.opt.max_iter,
-                time_left=self.left(),
+                time_left=None if self.by_work else self.left(),
+                max_wall_time=None if self.by_work else MAX_WALL_TIME,
             )
             if nlp is None:  # building it would overrun the deadline
                 self.stats["nlp_skipped"] = self.stats.get("nlp_skipped", 0) + 1
@@ -564,7 +615,11 @@ class _Run:
             out.append(q)
         return out
 
-    def deconflict(self, builder: SeedBuilder, cand: Candidate) -> tuple[list[np.ndarray], str]:
+    def deconflict(
+        self, builder: SeedBuilder, cand: Candidate
+    ) -> tuple[list[np.ndarray], str, bool]:
+        """The candidate's plans with robot conflicts resolved, their mechanism, and
+        whether the conflicts remained (no priority order got the robots past each other)."""
         from planners.planning.spacetime import resolve_conflicts
 
         plans = resolve_conflicts(
@@ -577,10 +632,10 @@ class _Run:
             deadline=self.deadline,
         )
         if plans is None:
-            return cand.waypoints, "search"
+            return cand.waypoints, "search", True
         if plans is cand.waypoints:
-            return plans, "search"
-        return plans, "search+prioritized"
+            return plans, "search", False
+        return plans, "search+prioritized", False
 
     def infeasible(self) -> str:
         p = self.problem

@@ -16,20 +16,19 @@ from __future__ import annotations
 import itertools
 import math
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
 
+from planners.planning.allocation import State, candidate_splits
 from planners.planning.geometry import interpolate, segments_hit_boxes, shrink_box
 from planners.planning.problem import PlanningProblem
 from planners.planning.reading import Target, TaskReading
-from planners.planning.roadmap import Roadmap
+from planners.planning.roadmap import Roadmap, make_roadmap
 from planners.planning.verify import hold_until, required_duration
 from planners.stl.formula import EachAgent, Finally, Formula
 from planners.stl.robustness import robustness_of_parts
-
-State = tuple[tuple[int, ...], ...]
 
 
 @dataclass
@@ -48,6 +47,9 @@ class Candidate:
     # responses, which a longer sequence may or may not mend
     hard: int = 0
     sequence: State | None = None  # the visits the plan makes, where more than ``state``
+    # robot-robot time in conflict (seconds, summed over pairs closer than two radii plus
+    # the margin) of the plans as built, each robot on its own: ranks satisfying seeds
+    conflicts: float = 0.0
 
     @property
     def visits(self) -> State:
@@ -130,7 +132,7 @@ class SeedBuilder:
                 for name in sorted(blocked)
             ]
             boxes = np.vstack([self.hard, *extra]) if extra else self.hard
-            rm = Roadmap(boxes, self.workspace, self.problem.scale, self.deadline)
+            rm = make_roadmap(boxes, self.workspace, self.problem.scale, self.deadline)
             self._roadmaps[blocked] = rm
         return rm
 
@@ -244,12 +246,16 @@ class SeedBuilder:
         prob = self.problem
         plans: list[np.ndarray] = []
         self._crossings = 0
+        parked: list[np.ndarray] = []
         for a in range(prob.n_agents):
             visits = self._visits(a, state[a])
             if visits is None:
                 return None
             if improve:
                 self._improve(a, visits)
+            if prob.n_agents > 1 and prob.goals is None and visits:
+                self._park(a, visits, parked)
+                parked.append(visits[-1][1])
             rows = self._timed(a, visits)
             if rows is None:
                 return None
@@ -257,8 +263,18 @@ class SeedBuilder:
         return hold_until(plans, self.min_duration)
 
     def _visits(self, a: int, seq: tuple[int, ...]) -> list[list] | None:
-        """Greedy visit points: [target, point, blocked set of the leg to it] per visit."""
+        """Greedy visit points: [target, point, blocked set of the leg to it] per visit
+        (and, for a recurrence's visits, the time to stay until)."""
         prob = self.problem
+        if any(self.targets[ti].repeats for ti in seq):
+            out = self._schedule(a, seq)
+            if out is None or prob.goals is None:
+                return out
+            pos = out[-1][1] if out else prob.starts[a].astype(float)
+            inside = {n for n, b in self.region_boxes.items() if _inside(pos, b)}
+            visited = [v[0].region for v in out]
+            blocked = frozenset(self.reading.blocked(visited) - inside)
+            return [*out, [None, prob.goals[a].astype(float), blocked]]
         pos = prob.starts[a].astype(float)
         visited: list[str] = []
         out: list[list] = []
@@ -284,11 +300,156 @@ class SeedBuilder:
             )
         return out
 
+    def _park(self, a: int, visits: list[list], parked: list[np.ndarray]) -> None:
+        """Move the last visit point (where the robot stays) off the points where robots
+        planned before it stay, to the nearest free point of the region that is."""
+        sep = 1.2 * (self.clearance + self.problem.radius)
+        point = visits[-1][1]
+        if all(np.linalg.norm(point - q) >= sep for q in parked):
+            return
+        box = self.shallow[visits[-1][0].region]
+        grid = np.array(
+            [(x, y) for x in np.linspace(box[0], box[1], 7) for y in np.linspace(box[2], box[3], 7)]
+        )
+        grid = grid[self.roadmap(visits[-1][2]).free(grid)]
+        far = np.array([all(np.linalg.norm(g - q) >= sep for q in parked) for g in grid], bool)
+        if not np.any(far):
+            return
+        grid = grid[far]
+        before = visits[-2][1] if len(visits) > 1 else self.problem.starts[a].astype(float)
+        visits[-1][1] = grid[int(np.argmin(np.linalg.norm(grid - before, axis=1)))]
+
+    def _trip(
+        self, pos: np.ndarray, ti: int, visited: list[str]
+    ) -> tuple[float, np.ndarray, frozenset[str]] | None:
+        """Seconds from ``pos`` to target ``ti``'s region, the point reached, and the
+        regions kept out of on the way; None without a path."""
+        tgt = self.targets[ti]
+        inside = {n for n, b in self.region_boxes.items() if _inside(pos, b)}
+        blocked = frozenset(self.reading.blocked(visited) - {tgt.region} - inside)
+        cost, path, _crossed = self.leg(pos, tgt.region, None, blocked)
+        if path is None:
+            return None
+        return cost / self.speed, path[-1], blocked
+
+    def _schedule(self, a: int, seq: tuple[int, ...]) -> list[list] | None:
+        """Visits of a sequence that serves recurrences (``G[a,b] F[0,w] R``).
+
+        The one-off targets keep their order; before each, the robot checks that
+        it could still reach every recurrence in time afterwards (earliest due
+        first) and otherwise serves the most urgent recurrence first. Each
+        recurrence visit makes the next one due 0.9 windows later. With no
+        one-off target left, the robot stays in each recurrence's region as long
+        as the others allow, so that several recurrences become a cyclic tour and
+        a single one a stay to the end of its span.
+        """
+        targets = self.targets
+        once = [ti for ti in seq if not targets[ti].repeats]
+        recs = list(dict.fromkeys(ti for ti in seq if targets[ti].repeats))
+        due = {r: targets[r].earliest + 0.9 * targets[r].period for r in recs}
+        pending = set(recs)
+        pos = self.problem.starts[a].astype(float)
+        t = 0.0
+        visited: list[str] = []
+        out: list[list] = []
+
+        def feasible(point: np.ndarray, when: float, regions: list[str]) -> bool:
+            q, tq = point, when
+            for r in sorted(pending, key=due.__getitem__):
+                trip = self._trip(q, r, regions)
+                if trip is None:
+                    return False
+                tq += trip[0]
+                if tq > due[r]:
+                    return False
+                q = trip[1]
+            return True
+
+        limit = len(once) + 4 * sum(targets[r].repeats for r in recs) + 8
+        for _step in range(limit):
+            if not once and not pending:
+                break
+            rest = bool(once) and not (targets[once[0]].closing and pending)
+            if rest:
+                ti = once[0]
+                tgt = targets[ti]
+                trip = self._trip(pos, ti, visited)
+                if trip is None:
+                    return None
+                dt, point, blocked = trip
+                stay = tgt.dwell if math.isfinite(tgt.dwell) else 0.0
+                arrive = t + dt
+                leave = max(arrive + stay * 1.02 + 1e-3 if stay > 0 else arrive, tgt.earliest)
+                urgent = min(pending, key=due.__getitem__) if pending else None
+                if urgent is None or feasible(point, leave, [*visited, tgt.region]):
+                    go = True
+                else:  # serve the recurrence first, unless the target fits no better then
+                    go = not self._fits_after(urgent, ti, pos, t, visited, due, feasible)
+                if go:
+                    out.append([tgt, point, blocked])
+                    pos, t = point, leave
+                    visited.append(tgt.region)
+                    once.pop(0)
+                    continue
+            if not pending:
+                break
+            r = min(pending, key=due.__getitem__)
+            tgt = targets[r]
+            trip = self._trip(pos, r, visited)
+            if trip is None:
+                return None
+            dt, point, blocked = trip
+            arrive = t + dt
+            hold = max(arrive, tgt.earliest) + 1e-3
+            if not rest:  # nothing else to do: stay as long as the other recurrences allow
+                latest = tgt.span_end + 1e-3
+                for q in pending - {r}:
+                    other = self._trip(point, q, [*visited, tgt.region])
+                    if other is not None:
+                        latest = min(latest, due[q] - other[0])
+                hold = max(hold, latest)
+            out.append([tgt, point, blocked, hold])
+            pos, t = point, hold
+            visited.append(tgt.region)
+            due[r] = hold + 0.9 * tgt.period
+            if hold >= tgt.span_end:
+                pending.discard(r)
+        return out
+
+    def _fits_after(
+        self,
+        r: int,
+        ti: int,
+        pos: np.ndarray,
+        t: float,
+        visited: list[str],
+        due: dict[int, float],
+        feasible: Callable[[np.ndarray, float, list[str]], bool],
+    ) -> bool:
+        """Whether target ``ti`` fits between the recurrences once ``r`` is served first."""
+        rec, tgt = self.targets[r], self.targets[ti]
+        first = self._trip(pos, r, visited)
+        if first is None:
+            return False
+        hold = max(t + first[0], rec.earliest) + 1e-3
+        then = [*visited, rec.region]
+        back = self._trip(first[1], ti, then)
+        if back is None:
+            return False
+        stay = tgt.dwell if math.isfinite(tgt.dwell) else 0.0
+        leave = max(hold + back[0] + stay * 1.02, tgt.earliest)
+        saved = due[r]
+        due[r] = hold + 0.9 * rec.period
+        try:
+            return feasible(back[1], leave, [*then, tgt.region])
+        finally:
+            due[r] = saved
+
     def _improve(self, a: int, visits: list[list], sweeps: int = 2) -> None:
         """Coordinate descent on the visit points (each between its neighbours)."""
         start = self.problem.starts[a].astype(float)
         for _ in range(sweeps):
-            for k, (tgt, point, blocked) in enumerate(visits):
+            for k, (tgt, point, blocked, *_hold) in enumerate(visits):
                 if tgt is None or (tgt.terminal and self.problem.n_agents > 1):
                     continue
                 prev = start if k == 0 else visits[k - 1][1]
@@ -325,8 +486,7 @@ class SeedBuilder:
         pos = self.problem.starts[a].astype(float)
         t = 0.0
         rows = [(pos[0], pos[1], 0.0)]
-        seen: dict[Target, int] = {}
-        for tgt, point, blocked in visits:
+        for tgt, point, blocked, *hold in visits:
             _cost, path, crossed = self.leg(pos, None, point, blocked)
             if path is None:
                 return None
@@ -336,12 +496,10 @@ class SeedBuilder:
             if tgt is None:
                 continue
             stay = tgt.dwell if math.isfinite(tgt.dwell) else 0.0
-            earliest = tgt.earliest
-            if tgt.repeats:  # the k-th visit of a recurrence waits for its turn
-                k = seen.get(tgt, 0)
-                seen[tgt] = k + 1
-                earliest += k * tgt.period
-            until = max(t + stay * 1.02 + 1e-3 if stay > 0 else t, earliest + 1e-3)
+            if hold:  # a recurrence's visit, scheduled by _schedule
+                until = hold[0]
+            else:
+                until = max(t + stay * 1.02 + 1e-3 if stay > 0 else t, tgt.earliest + 1e-3)
             if until > t:
                 rows.append((pos[0], pos[1], until))
                 t = until
@@ -422,7 +580,27 @@ class SeedBuilder:
         if over > 0:
             violation -= over * self.problem.vmax
             rho = min(rho, -over * self.problem.vmax)
-        return Candidate(state, plans, rho, violation, duration, source, late=over > 0, hard=hard)
+        cand = Candidate(state, plans, rho, violation, duration, source, late=over > 0, hard=hard)
+        if prob.n_agents > 1:
+            cand.conflicts = conflict_time(traj, self.clearance + prob.radius)
+        return cand
+
+
+def conflict_time(traj: list[np.ndarray], distance: float) -> float:
+    """Seconds, summed over robot pairs, during which two robots sampled on one time grid
+    (rows ``x, y, t``) are closer than ``distance``: how much the prioritised search will
+    have to resolve (zero for plans that never meet)."""
+    if len(traj) < 2 or traj[0].shape[0] < 2:
+        return 0.0
+    times = traj[0][:, 2]
+    dt = np.diff(times)
+    pos = np.stack([w[:, :2] for w in traj])  # (robots, samples, 2)
+    total = 0.0
+    for i in range(len(traj) - 1):
+        gap = np.linalg.norm(pos[i + 1 :] - pos[i][None], axis=2)  # (others, samples)
+        close = gap < distance
+        total += float(np.sum((close[:, 1:] | close[:, :-1]) * dt[None, :]))
+    return total
 
 
 def _eventual(formula: Formula) -> bool:
@@ -481,6 +659,7 @@ def beam_search(
     deadline: float,
     max_solutions: int = 3,
     branching: int = 8,
+    max_expansions: int | None = None,
 ) -> Iterator[Candidate]:
     """Yield satisfying candidates (exact robustness > 0) best-first; the best failures last.
 
@@ -489,7 +668,15 @@ def beam_search(
     the formula makes some region lift avoidances (``!a U b``: a *bridge*),
     a level may also append the bridge and then the target, so that routes
     that must pass a hub between rooms (``G (enter(a) -> (!rest U enter(hub)))``)
-    are reachable without the hub ever looking good on its own.
+    are reachable without the hub ever looking good on its own. Before the first level a
+    few complete candidates are judged (:func:`planners.planning.allocation.candidate_splits`
+    and, with several robots, :func:`balanced_state`); with several robots, satisfying
+    children whose robots meet are offered after those whose robots never do.
+
+    The search stops at ``deadline`` (a ``time.perf_counter()`` value) or after
+    ``max_expansions`` evaluated child states, whichever comes first: with a
+    far deadline, the count alone decides, so the result does not depend on
+    the machine's speed.
     """
     prob = builder.problem
     n = prob.n_agents
@@ -502,13 +689,37 @@ def beam_search(
     root = builder.evaluate(start, "search")
     seen: set[State] = {start}
     found = 0
+    budget = math.inf if max_expansions is None else max_expansions
+    expanded = 0
     best: Candidate | None = root
     if root is not None and root.robustness > 0:
         found += 1
         yield root
     frontier = [root] if root is not None else []
+    # complete candidates first: the earliest-finish splits (roadmap travel times) and,
+    # with several robots, the balanced tours (shortest longest tour); an unsatisfying one
+    # stays open to the beam's own levels (not marked seen)
+    splits: list[State | None] = list(candidate_splits(builder, deadline)) if targets else []
+    if n > 1:
+        splits.append(balanced_state(builder))
+    for split in splits:
+        if split is None or split in seen:
+            continue
+        cand = builder.evaluate(split, "search")
+        if cand is None:
+            continue
+        if cand.robustness > 0:
+            seen.add(split)
+            found += 1
+            yield cand
+            if found >= max_solutions:
+                return
+        elif best is None or cand.key < best.key:
+            best = cand
     for _depth in range(max_depth):
         if not frontier or time.perf_counter() > deadline or found >= max_solutions:
+            break
+        if expanded >= budget:
             break
         children: list[Candidate] = []
         for cand in frontier:
@@ -522,7 +733,13 @@ def beam_search(
             fresh.sort(key=lambda c: builder.append_cost(cand, c))
             bridged.sort(key=lambda c: builder.append_cost(cand, c))
             fresh = fresh[:branching] + list(dict.fromkeys(bridged))[: max(1, branching // 2)]
+            # several robots: a parent's satisfying children whose robots meet are offered
+            # after those whose robots never do, fewest conflicts first
+            held: list[Candidate] = []
             for child_state in fresh:
+                if expanded >= budget:
+                    break
+                expanded += 1
                 seen.add(child_state)
                 child = builder.evaluate(child_state, "search")
                 if child is None:
@@ -530,13 +747,22 @@ def beam_search(
                 if best is None or child.key < best.key:
                     best = child
                 if child.robustness > 0:
-                    found += 1
-                    yield child
-                    if found >= max_solutions:
-                        return
+                    if n > 1 and child.conflicts > 0:
+                        held.append(child)
+                    else:
+                        found += 1
+                        yield child
+                        if found >= max_solutions:
+                            return
                 children.append(child)
                 if time.perf_counter() > deadline:
                     break
+            held.sort(key=lambda c: (c.crossings, c.conflicts, c.duration))
+            for child in held:
+                found += 1
+                yield child
+                if found >= max_solutions:
+                    return
         # half the beam by the total violation, half by ordering: either alone loses
         # tasks the other solves (responses G (a -> F b) look bad until b is appended;
         # hub orders look good too early by the total)
@@ -546,6 +772,110 @@ def beam_search(
         frontier += orderly[: max(1, width // 2)]
     if found == 0 and best is not None:
         yield best
+
+
+def _movable(builder: SeedBuilder) -> list[int]:
+    """Targets any robot may take (not closing, not recurrences, not follow-ups)."""
+    follow = builder.reading.followups
+    return [
+        i
+        for i, t in enumerate(builder.targets)
+        if t.agent is None and not t.closing and not t.repeats and t.region not in follow
+    ]
+
+
+def _centre(builder: SeedBuilder, ti: int) -> np.ndarray:
+    box = builder.inner[builder.targets[ti].region]
+    return np.array([(box[0] + box[1]) / 2, (box[2] + box[3]) / 2])
+
+
+def _tour_length(builder: SeedBuilder, a: int, seq: list[int]) -> float:
+    """Straight-line length of robot ``a``'s tour through its targets' centres."""
+    pts = [builder.problem.starts[a].astype(float), *(_centre(builder, ti) for ti in seq)]
+    return float(sum(np.linalg.norm(q - p) for p, q in itertools.pairwise(pts)))
+
+
+def balanced_state(builder: SeedBuilder) -> State | None:
+    """A split of the any-robot targets that keeps the longest tour short (makespan).
+
+    Farthest targets first, each inserted where it lengthens a tour least, into
+    the tour that is then shortest (straight lines between region centres: a
+    guess the exact scores judge). None with one robot or fewer than two such
+    targets; the follow-up visits (a drop-off after pickups) are appended by
+    :meth:`SeedBuilder.completed` when the state is scored.
+    """
+    n = builder.problem.n_agents
+    movable = _movable(builder)
+    if n < 2 or len(movable) < 2:
+        return None
+    starts = builder.problem.starts.astype(float)
+    middle = starts.mean(axis=0)
+    movable.sort(key=lambda ti: -float(np.linalg.norm(_centre(builder, ti) - middle)))
+    tours: list[list[int]] = [[] for _ in range(n)]
+    for ti in movable:
+        best: tuple[float, int, int] | None = None
+        for a in range(n):
+            for pos in range(len(tours[a]) + 1):
+                trial = [*tours[a][:pos], ti, *tours[a][pos:]]
+                length = _tour_length(builder, a, trial)
+                if best is None or length < best[0]:
+                    best = (length, a, pos)
+        _length, a, pos = best  # type: ignore[misc]
+        tours[a].insert(pos, ti)
+    return tuple(tuple(t) for t in tours)
+
+
+def rebalance(builder: SeedBuilder, cand: Candidate, deadline: float) -> Candidate:
+    """A satisfying candidate with any-robot targets moved off the robot that ends last
+    while the plan keeps satisfying the formula and the makespan shrinks."""
+    n = builder.problem.n_agents
+    movable = set(_movable(builder))
+    if n < 2 or not movable or cand.robustness <= 0:
+        return cand
+    best = cand
+    while time.perf_counter() < deadline:
+        ends = [float(w[-1, 2]) if len(w) > 1 else 0.0 for w in _moving(best.waypoints)]
+        last = int(np.argmax(ends))
+        receivers = sorted((a for a in range(n) if a != last), key=lambda a: ends[a])[:3]
+        improved = None
+        for j, ti in enumerate(best.state[last]):
+            if ti not in movable:
+                continue
+            rest = best.state[last][:j] + best.state[last][j + 1 :]
+            for a in receivers:
+                seq = list(best.state[a])
+                closing = len(seq) - (1 if seq and builder.targets[seq[-1]].closing else 0)
+                pos = min(
+                    range(closing + 1),
+                    key=lambda p, s=seq, t=ti, r=a: _tour_length(builder, r, [*s[:p], t, *s[p:]]),
+                )
+                state = list(best.state)
+                state[last] = rest
+                state[a] = tuple([*seq[:pos], ti, *seq[pos:]])
+                trial = builder.evaluate(tuple(state), best.source)
+                if (
+                    trial is not None
+                    and trial.robustness > 0
+                    and trial.duration < (improved or best).duration - 1e-6
+                ):
+                    improved = trial
+                if time.perf_counter() > deadline:
+                    break
+        if improved is None:
+            break
+        best = improved
+    return best
+
+
+def _moving(plans: list[np.ndarray]) -> list[np.ndarray]:
+    """Each plan without the rows where the robot only holds still at its end."""
+    out = []
+    for w in plans:
+        k = len(w)
+        while k > 1 and np.allclose(w[k - 1, :2], w[k - 2, :2]):
+            k -= 1
+        out.append(w[:k])
+    return out
 
 
 def _bridged(state: State, targets: list[Target], n: int, bridges: list[int]) -> Iterator[State]:
@@ -577,11 +907,14 @@ def _expansions(
     for ti, tgt in enumerate(targets):
         if (only is not None and ti != only) or ti == exclude:
             continue
-        if counts.get(ti, 0) >= (1 if tgt.closing else max(cap, tgt.repeats)):
+        if counts.get(ti, 0) >= (1 if tgt.closing or tgt.repeats else cap):
             continue
         agents = range(n) if tgt.agent is None else [tgt.agent]
         for a in agents:
             seq = state[a]
+            if tgt.repeats:  # a recurrence joins a sequence once; _schedule spaces its visits
+                yield tuple((*s, ti) if i == a else s for i, s in enumerate(state))
+                continue
             if tgt.closing:
                 if any(targets[x].closing for x in seq):
                     continue
@@ -591,7 +924,7 @@ def _expansions(
                     continue
                 new = (*seq[:-1], ti, seq[-1])
             else:
-                if seq and seq[-1] == ti and tgt.repeats < 2:
+                if seq and seq[-1] == ti:
                     continue
                 new = (*seq, ti)
             yield tuple(new if i == a else s for i, s in enumerate(state))

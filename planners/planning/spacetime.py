@@ -131,7 +131,9 @@ def _plan_one(
     b = grid.builder
     steps = blocked.shape[0]
     never_after = np.flip(np.logical_or.accumulate(np.flip(blocked, 0), 0), 0)  # blocked at >= t
-    cum = np.concatenate([np.zeros((1, *grid.shape), int), np.cumsum(blocked, 0)])
+    cum = np.concatenate(  # int32: half the memory of int64 on big maps
+        [np.zeros((1, *grid.shape), np.int32), np.cumsum(blocked, 0, dtype=np.int32)]
+    )
     t = 0
     cur = grid.cell(p.starts[agent])
     path: list[tuple[int, tuple[int, int]]] = [(0, cur)]
@@ -332,23 +334,33 @@ def resolve_conflicts(
     for _ in range(max(0, orders - 2) + 4):
         candidates.append(tuple(int(a) for a in rng.permutation(n)))
     for order in candidates:
-        if order in tried or len(tried) >= orders:
-            continue
-        tried.append(order)
-        fixed: dict[int, np.ndarray] = {order[0]: plans[order[0]]}
-        ok = True
-        for k, a in enumerate(order[1:], start=1):
-            if time.perf_counter() > deadline:
-                return None
-            others = [fixed[x] for x in order[:k]]
-            later = [problem.starts[x] for x in order[k + 1 :]]
-            blocked = grid.blocked(others, steps, later)
-            planned = _plan_one(grid, a, cand.visits[a], blocked, deadline)
-            if planned is None:
-                ok = False
-                break
-            w, anchors = planned
-            fixed[a] = shortcut(w, anchors, others, obstacles, clearance, need, 0.95 * problem.vmax)
-        if ok:
-            return [fixed[a] for a in range(n)]
+        if order not in tried and len(tried) < orders:
+            tried.append(order)
+    # first the leader keeps its own plan; if no order works, the leader too follows the
+    # grid (which parks a final stay at the far side of its region instead of the near
+    # one, so that the robots after it are not shut out of a small room)
+    for replan_leader in (False, True):
+        for order in tried:
+            fixed: dict[int, np.ndarray] = {}
+            if not replan_leader:
+                fixed[order[0]] = plans[order[0]]
+            ok = True
+            for k, a in enumerate(order):
+                if a in fixed:
+                    continue
+                if time.perf_counter() > deadline:
+                    return None
+                others = [fixed[x] for x in order[:k]]
+                later = [problem.starts[x] for x in order[k + 1 :]]
+                blocked = grid.blocked(others, steps, later)
+                planned = _plan_one(grid, a, cand.visits[a], blocked, deadline)
+                if planned is None:
+                    ok = False
+                    break
+                w, anchors = planned
+                fixed[a] = shortcut(
+                    w, anchors, others, obstacles, clearance, need, 0.95 * problem.vmax
+                )
+            if ok:
+                return [fixed[a] for a in range(n)]
     return None

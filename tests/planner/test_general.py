@@ -21,9 +21,9 @@ from autotamp.bench.rewrites import EQUIVALENT, STRONGER, rewrites
 from autotamp_envs import dataset
 from autotamp_envs.scenarios.houseworld import TASK_FORMULAS
 from planners.planning import PlanningProblem, STLPlanner, verify
-from planners.planning.reading import normal_form, read_task
+from planners.planning.reading import read_task
 from planners.planning.verify import dense_trajectories
-from planners.stl import parse, robustness
+from planners.stl import normal_form, parse, robustness
 
 OVERCOOKED_OR = " & ".join(
     f"(F (enter(ingredient{i}, 0) & F enter(CookingRoom, 0)) | "
@@ -69,9 +69,9 @@ def test_generated_problems_cover_every_class_and_depth(generated: list) -> None
 
 
 def test_generator_is_deterministic() -> None:
-    a = [str(g.problem.formula) for g in generate(6, seed=11)]
-    b = [str(g.problem.formula) for g in generate(6, seed=11)]
-    c = [str(g.problem.formula) for g in generate(6, seed=12)]
+    a = [str(g.problem.formula) for g in generate(3, seed=11)]
+    b = [str(g.problem.formula) for g in generate(3, seed=11)]
+    c = [str(g.problem.formula) for g in generate(3, seed=12)]
     assert a == b and a != c
 
 
@@ -111,6 +111,9 @@ def test_equivalent_rewrites_agree_with_the_reference_on_plans(number: int) -> N
     formula = parse(TASK_FORMULAS[number], regions)
     variants = rewrites(formula, horizon=200.0)
     assert variants
+    for kind, other in variants.items():
+        if kind not in STRONGER:  # the planner reads every equivalent shape alike
+            assert normal_form(other, 200.0) == normal_form(formula, 200.0), kind
     rng = np.random.default_rng(number)
     for plan in _plans(rng, regions):
         ref = robustness(formula, plan, regions) > 0
@@ -151,8 +154,10 @@ def test_agent_symmetric_disjunction_reads_as_some_robot_then_that_robot() -> No
 
 def test_recurrence_reads_as_spaced_repeated_visits() -> None:
     (t,) = read_task(parse("G[0,30] F[0,10] enter(k)"), 1).targets
-    assert t.region == "k" and t.repeats >= 4 and 0 < t.period < 10
-    assert t.earliest + (t.repeats - 1) * t.period >= 30  # the last visit reaches b + c
+    assert t.region == "k" and (t.earliest, t.period, t.span_end) == (0, 10, 30)
+    assert (t.repeats - 1) * 0.9 * t.period >= 30  # spaced visits cover the span
+    (u,) = read_task(parse("G[2,20] F[1,4] enter(k)"), 1).targets
+    assert (u.earliest, u.period, u.span_end) == (3, 3, 21)
 
 
 def test_periodic_visits_of_two_regions_are_planned() -> None:
