@@ -59,16 +59,6 @@ def _make_vector(name: str, num_envs: int, **kwargs: Any) -> Any:
     return make_vector(name, num_envs, **kwargs)
 
 
-def attach_vector_entry_points() -> None:
-    """Give every registered scenario's gym id its vector entry point."""
-    import gymnasium
-
-    for name in scenario_names():
-        spec = gymnasium.registry.get(env_id(name))
-        if spec is not None and spec.vector_entry_point is None:
-            spec.vector_entry_point = "autotamp_envs:_make_vector"
-
-
 def _make_gym(name: str, **kwargs: Any) -> CheckedEnv:
     """The Gymnasium id's entry point, with the passive checker applied here (see CheckedEnv)."""
     return CheckedEnv(AutoTAMPEnv(get_scenario(name), **kwargs))
@@ -94,5 +84,3 @@ __all__ = [
     "single_agent_names",
     "unregister_scenario",
 ]
-
-attach_vector_entry_points()

@@ -173,6 +173,8 @@ def _register_ids(name: str, n_agents: int) -> None:
         gymnasium.register(
             id=env_id(name),
             entry_point="autotamp_envs:_make_gym",
+            # gym.make_vec(..., vectorization_mode="vector_entry_point"): the native one
+            vector_entry_point="autotamp_envs:_make_vector",
             kwargs={"name": name},
             # The env's own longest velocity episode at the default step_dt (0.1 s).
             max_episode_steps=max_velocity_steps(get_scenario(name), 0.1),
