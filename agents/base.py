@@ -9,6 +9,8 @@ timings) is appended to ``trace``; ``summary()`` totals it for a results row.
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 import time
 from importlib import resources
 from string import Template
@@ -174,7 +176,7 @@ class Agent:
         return self.run_planner(self.context.problem(formula, **changes))
 
     def run_planner(self, problem: PlanningProblem, **note: Any) -> PlanResult:
-        result = self.planner.solve(problem)
+        result = self.case_planner().solve(problem)
         self.trace.add(
             "planner",
             formula=to_infix(problem.formula),
@@ -185,6 +187,17 @@ class Agent:
             **note,
         )
         return result
+
+    def case_planner(self) -> STLPlanner:
+        """The planner held to the case's waypoint budget (the env's ``max_waypoints``)
+        where that is below the planner's own limit: a plan over it would be refused."""
+        limit = getattr(self.context, "max_waypoints", None)
+        own = self.planner.options.max_waypoints
+        if limit is None or (own is not None and own <= limit):
+            return self.planner
+        planner = copy.copy(self.planner)  # shares the warm starts
+        planner.options = dataclasses.replace(self.planner.options, max_waypoints=int(limit))
+        return planner
 
     def plan_of(self, result: PlanResult, reason: str) -> dict[str, np.ndarray]:
         """The planner's waypoints as an action, or staying put when it found none."""

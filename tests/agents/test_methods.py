@@ -371,3 +371,15 @@ def test_every_method_runs_on_every_scenario_it_supports(method, scenario):
     assert isinstance(outcome["success"], bool) and outcome["attempts"] >= 1
     if method in ("translate", "translate_syntax", "autotamp", "nl2tl", "end2end"):
         assert outcome["success"], outcome["violations"]  # the answer was the right one
+
+
+def test_the_planner_keeps_to_the_cases_waypoint_budget():
+    """A case allowing fewer waypoints than the planner's own limit plans within it."""
+    agent = make_agent("oracle", **AGENT)
+    env = make_env("HouseWorld1", agent, max_waypoints=6)
+    outcome = run_episode(agent, env, seed=3)
+    assert agent.case_planner().options.max_waypoints == 6
+    assert agent.planner.options.max_waypoints == 64  # the agent's own planner is unchanged
+    plans = [e for e in agent.trace if e["kind"] == "planner"]
+    assert plans, "the oracle planned"
+    assert outcome["success"], outcome
