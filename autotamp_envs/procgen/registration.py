@@ -111,6 +111,11 @@ class ProcgenScenario(Scenario):
     def task_formula(self, instance: Instance, task: int) -> str:
         return self.case_of(instance).formula
 
+    def instructions(self) -> list[tuple[int, str, list[str]]]:
+        """One task whose "paraphrases" are the cases' generated instructions (no files)."""
+        texts = [self.case(i).instruction for i in range(self.cases)]
+        return [(1, texts[0], texts)]
+
     # --- the cases --------------------------------------------------------------------------
 
     def case_seed(self, index: int) -> list[int]:
