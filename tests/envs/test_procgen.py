@@ -207,3 +207,28 @@ def test_segment_box_distance_matches_dense_sampling() -> None:
         dy = np.maximum(np.maximum(boxes[:, 2] - pts[:, 1:], 0), pts[:, 1:] - boxes[:, 3])
         want = np.hypot(dx, dy).min(axis=0)
         assert np.allclose(got, want, atol=2e-3)
+
+
+@pytest.mark.parametrize("name", LEVELS)
+def test_online_monitor_equals_offline_on_generated_formulas(name: str) -> None:
+    """The RL reward's monitor agrees with the checker's robustness on a level's formulas."""
+    from planners.stl import OnlineMonitor, parse, robustness
+
+    sc = get_scenario(name)
+    rng = np.random.default_rng(0)
+    x0, x1, y0, y1 = sc.workspace
+    for i in (0, 1, 2):
+        case = sc.case(i)
+        boxes = {r.name: list(r.box) for r in case.regions}
+        f = parse(case.formula, boxes)
+        mon = OnlineMonitor(f, boxes, n_agents=1)
+        n = 200
+        walk = np.column_stack([
+            x0 + np.cumsum(rng.normal(0, 0.3, n)) % (x1 - x0),
+            y0 + np.cumsum(rng.normal(0, 0.3, n)) % (y1 - y0),
+            np.arange(n) * 0.5,
+        ])  # fmt: skip
+        for k in range(0, n, 25):
+            got = mon.update([walk[k : k + 25]])
+            want = robustness(f, [walk[: k + 25]], boxes)
+            assert got == pytest.approx(want, abs=1e-12), (name, i, k)

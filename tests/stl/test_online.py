@@ -258,7 +258,8 @@ def test_every_scenario_task_in_closed_form_equals_offline() -> None:
     from planners.stl import parse
 
     open_form = []
-    for name in autotamp_envs.scenario_names():
+    # the fixed scenarios' dataset (procedural levels: tests/envs/test_procgen.py samples theirs)
+    for name in autotamp_envs.scenario_names("fixed"):
         sc = autotamp_envs.get_scenario(name)
         seen: dict[str, object] = {}
         for c in dataset.load(name):
