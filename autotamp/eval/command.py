@@ -348,11 +348,17 @@ def _fail(message: object, status: int) -> int:
 
 def write_report(out: Path, *, pictures: bool = True) -> str:
     rows = list(ResultStore(run_folder.results_path(out)).rows())
+    from autotamp.eval.curves import curves_markdown
+
     report = Report(rows)
     paths = report.write(out)
+    curves = curves_markdown(report)  # procedural levels: success against level, per family
+    if curves:
+        paths["markdown"].write_text(paths["markdown"].read_text() + "\n" + curves)
     paths["html"] = write_site(out, rows, pictures=pictures)
     listing = ", ".join(str(p) for p in paths.values())
-    return f"{report.markdown()}\nWritten: {listing}"
+    text = report.markdown() + ("\n" + curves if curves else "")
+    return f"{text}\nWritten: {listing}"
 
 
 def run_report(

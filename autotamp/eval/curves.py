@@ -9,29 +9,11 @@ interval, and a line plot per family for the report site (:func:`curve_svg`).
 from __future__ import annotations
 
 import html
-import re
 from collections.abc import Iterable
 from typing import Any
 
+from autotamp.eval.levels import procgen_levels
 from autotamp.eval.tables import Cell, Report, markdown_table, method_label, wilson_interval
-
-_LEVEL = re.compile(r"^(?P<family>.+)-L(?P<level>\d+)$")
-
-
-def procgen_levels(scenarios: Iterable[str]) -> dict[str, list[tuple[int, str]]]:
-    """Family -> its ``(level, scenario)`` among ``scenarios`` that are procedural levels."""
-    from autotamp_envs import scenario_class
-
-    out: dict[str, list[tuple[int, str]]] = {}
-    for name in scenarios:
-        m = _LEVEL.match(name)
-        try:
-            procedural = m is not None and scenario_class(name).tier == "procgen"
-        except ValueError:  # a scenario of a run whose plugin is not loaded here
-            procedural = m is not None
-        if procedural:
-            out.setdefault(m["family"], []).append((int(m["level"]), name))
-    return {f: sorted(v) for f, v in sorted(out.items())}
 
 
 def curves(report: Report) -> dict[str, dict[tuple[str, str], list[tuple[int, Cell]]]]:

@@ -165,7 +165,7 @@ class Report:
         parts = []
         known = self.scenarios()
         groups = tables()
-        from autotamp.eval.curves import curves_markdown, procgen_levels
+        from autotamp.eval.levels import procgen_levels
 
         levels = {n for lv in procgen_levels(known).values() for _, n in lv}
         others = tuple(
@@ -181,9 +181,6 @@ class Report:
             parts.append(markdown_table(self.table(present)))
             notes = ", ".join(f"{s}: {scenario_note(s)}" for s in present)
             parts.append(f"\nSuccess rate (successes/cases) [95% Wilson interval]. {notes}.\n")
-        curves = curves_markdown(self)  # procedural levels: success against level
-        if curves:
-            parts.append(curves)
         note = self.errors_note()
         if note:
             parts.append(note + "\n")

@@ -6,7 +6,8 @@ import re
 import xml.etree.ElementTree as ET
 
 import autotamp_envs  # noqa: F401 (registers the procedural levels)
-from autotamp.eval.curves import curve_svg, curves, curves_markdown, procgen_levels
+from autotamp.eval.curves import curve_svg, curves, curves_markdown
+from autotamp.eval.levels import procgen_levels
 from autotamp.eval.tables import Report
 
 
@@ -43,8 +44,7 @@ def test_markdown_has_one_row_per_method_and_a_column_per_level() -> None:
     assert "[" in oracle  # the Wilson interval
     e2e = next(line for line in text.splitlines() if "50.0% (5/10)" in line)
     assert "| - |" in e2e.replace("  ", " ")  # no L2 cases for that method
-    full = report.markdown()
-    assert "Difficulty curve: Maze" in full and "Other scenarios" not in full.split("Maze")[0]
+    assert "Maze-L" not in report.markdown()  # the paper's tables leave the levels out
 
 
 def test_plot_has_a_line_and_band_per_method() -> None:
@@ -77,7 +77,8 @@ def test_eval_over_levels_prints_the_curve_and_the_site_plots_it(tmp_path) -> No
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert "## Difficulty curve: Maze" in proc.stdout
-    header = next(line for line in proc.stdout.splitlines() if line.startswith("| Model | Method"))
+    section = proc.stdout.split("## Difficulty curve: Maze", 1)[1]
+    header = next(line for line in section.splitlines() if line.startswith("| Model | Method"))
     assert [c.strip() for c in header.strip("|").split("|")][2:] == [f"L{k}" for k in range(1, 6)]
     site = (out / "index.html").read_text()
     assert "id='curves'" in site and "success by level" in site
