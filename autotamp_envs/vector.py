@@ -46,7 +46,11 @@ def make_vector(name: str, num_envs: int, **kwargs: Any) -> VectorEnv:
     observation, else a ``SyncVectorEnv`` of the gym id (the same keywords)."""
     from autotamp_envs.registry import env_id, get_scenario
 
-    if all(kwargs.get(k, None if k == "render_mode" else "") == v for k, v in BATCHED.items()):
+    batched = all(
+        kwargs.get(k, None if k == "render_mode" else "") == v for k, v in BATCHED.items()
+    )
+    # fresh layouts per reset: one scenario copy per env, so the batched form takes one env
+    if batched and (kwargs.get("layout") != "per_reset" or int(num_envs) == 1):
         return VelocityVectorEnv(get_scenario(name), num_envs, **kwargs)
     steps = kwargs.pop("max_episode_steps", None)
     return gym.vector.SyncVectorEnv(
@@ -73,7 +77,7 @@ class _Group:
             )
         except Unsupported:
             self.monitor = None  # one PartsMonitor per episode
-        slots = max(len(i.regions) for i in scenario.instances)
+        slots = scenario.layout_bounds().regions
         template = Progress(
             list(regions.values()),
             list(regions),
@@ -101,9 +105,16 @@ class VelocityVectorEnv(VectorEnv):
         if int(num_envs) < 1:
             raise ValueError(f"num_envs must be at least 1, got {num_envs!r}")
         kwargs = {k: v for k, v in kwargs.items() if k not in BATCHED}
+        if kwargs.get("layout") == "per_reset" and int(num_envs) > 1:
+            raise ValueError(
+                "layout='per_reset' in the batched vector env holds one fresh layout at a time, "
+                "so it takes num_envs=1; for several, use vectorization_mode='sync' or "
+                "'async' (one env, and one layout, per copy)"
+            )
         self.template = AutoTAMPEnv(scenario, control="velocity", observation="array", **kwargs)
         core = self.template.core
-        self.core, self.scenario = core, scenario
+        # the core's scenario: with layout="per_reset", its private copy holding the layout
+        self.core, self.scenario = core, core.scenario
         self.num_envs = int(num_envs)
         self.n = scenario.n_agents
         self.max_episode_steps = max_episode_steps

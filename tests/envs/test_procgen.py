@@ -232,3 +232,19 @@ def test_online_monitor_equals_offline_on_generated_formulas(name: str) -> None:
             got = mon.update([walk[k : k + 25]])
             want = robustness(f, [walk[: k + 25]], boxes)
             assert got == pytest.approx(want, abs=1e-12), (name, i, k)
+
+
+def test_vector_envs_of_a_level() -> None:
+    """The ids' vector entry point: batched on the dataset layouts; one copy per env (so one
+    fresh layout per env) with per-reset layouts."""
+    name = f"autotamp/{LEVELS[0]}-v0"
+    kw = {"vectorization_mode": "vector_entry_point", "control": "velocity", "observation": "array"}
+    fresh = gym.make_vec(name, num_envs=2, layout="per_reset", **kw)
+    obs, _ = fresh.reset(seed=0)
+    assert obs.shape[0] == 2 and not np.array_equal(obs[0], obs[1])
+    obs, *_ = fresh.step(fresh.action_space.sample())
+    assert fresh.observation_space.contains(obs)
+    batched = gym.make_vec(name, num_envs=3, **kw)
+    obs, _ = batched.reset(seed=0)
+    obs, *_ = batched.step(batched.action_space.sample())
+    assert batched.observation_space.contains(obs)
