@@ -13,6 +13,9 @@ Atomic constructs (tuples; ``S`` = a frozenset of region names):
 ``"stay"``; ``("avoid", S1)`` per avoided region; ``("until", S, S)``;
 ``("either", frozenset of two seqs)``; ``("ifthen", S, S)``;
 ``("guard", S_a, S_x, S_b)`` (the "between" rule) beside the ``seq`` of a and b.
+Several robots: ``("robot", i, seq)`` (robot ``i`` does the sequence; "some robot
+reaches S" is the plain one-step ``seq``), ``("respond", S_cond, S_then, within)``
+and ``("recharge", S, within)`` (each robot), ``("joint", frozenset of (i, S), hold)``.
 """
 
 from __future__ import annotations
@@ -25,7 +28,19 @@ from typing import Any
 
 from autotamp_envs.procgen.task import PHRASES, plural
 from autotamp_envs.scenario import Region
-from planners.stl import And, Enter, Finally, Globally, Implies, Not, NotEnter, Or, Until, parse
+from planners.stl import (
+    And,
+    EachAgent,
+    Enter,
+    Finally,
+    Globally,
+    Implies,
+    Not,
+    NotEnter,
+    Or,
+    Until,
+    parse,
+)
 
 
 class ReadbackError(ValueError):
@@ -49,6 +64,8 @@ def _pattern(template: str) -> re.Pattern[str]:
                 out += rf"(?P={name})"
             elif name in _SLOT_TIME:
                 out += rf"(?P<{name}>[0-9]+(?:\.[0-9]+)?) s"
+            elif name == "r":  # a robot, by its agent name
+                out += r"agent_(?P<r>[0-9]+)"
             else:
                 out += rf"(?P<{name}>.+?)"
             seen.add(name)
@@ -155,11 +172,36 @@ def _sentence(text: str, regions: Sequence[Region]) -> list[tuple[Any, ...]]:
     if m := _match("between", text):
         a, x, b = ref(m, "a"), ref(m, "x"), ref(m, "b")
         return [("seq", (("visit", a, None, None), ("visit", b, None, None))), ("guard", a, x, b)]
+    if m := _match("some", text):
+        return [("seq", (("visit", ref(m, "a"), None, None),))]
+    if m := _match("respond_within", text):
+        return [("respond", ref(m, "c"), ref(m, "a"), _seconds(m, "w"))]
+    if m := _match("respond", text):
+        return [("respond", ref(m, "c"), ref(m, "a"), None)]
+    if m := _match("recharge", text):
+        return [("recharge", ref(m, "a"), _seconds(m, "w"))]
+    if m := _match("joint_hold", text):
+        return [("joint", _robots_in(m.group("g"), regions), _seconds(m, "d"))]
+    if m := _match("joint", text):
+        return [("joint", _robots_in(m.group("g"), regions), None)]
+    if m := _match("assigned", text):
+        return [("robot", int(m.group("r")), _seq(m.group("q"), regions, inner=True))]
     if m := _match("either", text):
         left = _seq(m.group("l"), regions, inner=True)
         right = _seq(m.group("r"), regions, inner=True)
         return [("either", frozenset([left, right]))]
     return [_seq(text, regions)]
+
+
+def _robots_in(text: str, regions: Sequence[Region]) -> frozenset[tuple[int, frozenset[str]]]:
+    """``agent_0 is in A, agent_1 is in B and agent_2 is in C`` -> {(0, {A}), ...}."""
+    out = set()
+    for item in re.split(r", | and ", text):
+        m = re.fullmatch(r"agent_([0-9]+) is in (.+)", item)
+        if not m:
+            raise ReadbackError(f"cannot read the robot and region {item!r}")
+        out.add((int(m.group(1)), read_ref(m.group(2), regions, many_ok=True)))
+    return frozenset(out)
 
 
 def constructs_of_instruction(text: str, regions: Sequence[Region]) -> Counter:
@@ -181,11 +223,11 @@ def _flat(node: Any, kind: type) -> list[Any]:
     return [node]
 
 
-def _any_set(node: Any) -> frozenset[str]:
-    """``enter(a) | enter(b)`` -> {a, b}."""
+def _any_set(node: Any, agent: int | None = None) -> frozenset[str]:
+    """``enter(a) | enter(b)`` -> {a, b} (each of robot ``agent``, where given)."""
     out = set()
     for leaf in _flat(node, Or):
-        if not (isinstance(leaf, Enter) and leaf.agent is None):
+        if not (isinstance(leaf, Enter) and leaf.agent == agent):
             raise ReadbackError(f"expected enter(...) alternatives, got {leaf!r}")
         out.add(leaf.region)
     return frozenset(out)
@@ -210,7 +252,7 @@ def _window(interval: Any) -> float | None:
     return None if interval.end == float("inf") else float(interval.end)
 
 
-def _seq_of(node: Any) -> tuple[Any, ...]:
+def _seq_of(node: Any, agent: int | None = None) -> tuple[Any, ...]:
     steps = []
     while node is not None:
         if not isinstance(node, Finally):
@@ -221,15 +263,54 @@ def _seq_of(node: Any) -> tuple[Any, ...]:
         if len(rest) > 1:
             raise ReadbackError(f"a step has one continuation, got {node!r}")
         if isinstance(core, Globally):
-            steps.append(("stay", _any_set(core.arg), _window(core.interval), within))
+            steps.append(("stay", _any_set(core.arg, agent), _window(core.interval), within))
         else:
-            steps.append(("visit", _any_set(core), None, within))
+            steps.append(("visit", _any_set(core, agent), None, within))
         node = rest[0] if rest else None
     return ("seq", tuple(steps))
 
 
+def _agents(node: Any) -> set[int | None]:
+    """The robots the predicates under ``node`` name (None: a bare predicate)."""
+    return {n.agent for n in node.walk() if isinstance(n, Enter | NotEnter)}
+
+
+def _joint(node: Any) -> tuple[Any, ...]:
+    hold = None
+    body = node.arg
+    if isinstance(body, Globally):
+        hold, body = _window(body.interval), body.arg
+    goals = set()
+    for leaf in _flat(body, And):
+        (agent,) = _agents(leaf) or {None}
+        if agent is None:
+            raise ReadbackError(f"a joint arrival names its robots, got {leaf!r}")
+        goals.add((agent, _any_set(leaf, agent)))
+    return ("joint", frozenset(goals), hold)
+
+
+def _each(node: Any) -> tuple[Any, ...]:
+    inner = node.arg
+    if isinstance(inner, Globally) and isinstance(inner.arg, Implies):
+        cond, then = inner.arg.left, inner.arg.right
+        if isinstance(then, Finally):
+            target = _any_set(then.arg)
+            if isinstance(cond, Not | NotEnter | And) and _none_set(cond) == target:
+                return ("recharge", target, _window(then.interval))
+            return ("respond", _any_set(cond), target, _window(then.interval))
+    raise ReadbackError(f"not a per-robot construct of the grammar: {node!r}")
+
+
 def _part(node: Any) -> tuple[Any, ...]:
+    if isinstance(node, EachAgent):
+        return _each(node)
     if isinstance(node, Finally):
+        agents = _agents(node)
+        if len(agents) > 1:
+            return _joint(node)
+        (agent,) = agents
+        if agent is not None:
+            return ("robot", agent, _seq_of(node, agent))
         return _seq_of(node)
     if isinstance(node, Globally):
         inner = node.arg

@@ -163,7 +163,55 @@ class Between:
     b: Ref
 
 
-Part = Seq | Avoid | Deadline | Until | Either | IfThen | Between
+# --- parts of several robots (robots named by their agent names: agent_0, agent_1, ...)
+
+
+@dataclass(frozen=True)
+class Some:
+    """Some robot (any one) reaches S."""
+
+    ref: Ref
+
+
+@dataclass(frozen=True)
+class Assigned:
+    """Robot ``agent`` itself does the sequence."""
+
+    agent: int
+    seq: Seq
+
+
+@dataclass(frozen=True)
+class Respond:
+    """Each robot that enters S_cond reaches S_then afterwards (within ``within`` s of
+    leaving S_cond): the same robot, not some other."""
+
+    cond: Ref
+    then: Ref
+    within: float | None = None
+
+
+@dataclass(frozen=True)
+class Recharge:
+    """Each robot outside S is back in S within ``within`` s (a recurring visit)."""
+
+    ref: Ref
+    within: float
+
+
+@dataclass(frozen=True)
+class Joint:
+    """At one moment robot ``i`` is in its set for every ``(i, S)`` of ``goals`` (for
+    ``hold`` s together, where given)."""
+
+    goals: tuple[tuple[int, Ref], ...]
+    hold: float | None = None
+
+
+Part = (
+    Seq | Avoid | Deadline | Until | Either | IfThen | Between
+    | Some | Assigned | Respond | Recharge | Joint
+)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -181,10 +229,14 @@ def _num(x: float) -> str:
     return format_number(float(x))
 
 
-def _any(ref: Ref) -> str:
+def _enter(name: str, agent: int | None) -> str:
+    return f"enter({name})" if agent is None else f"enter({name}, {agent})"
+
+
+def _any(ref: Ref, agent: int | None = None) -> str:
     if len(ref.regions) == 1:
-        return f"enter({ref.regions[0]})"
-    return "(" + " | ".join(f"enter({n})" for n in ref.regions) + ")"
+        return _enter(ref.regions[0], agent)
+    return "(" + " | ".join(_enter(n, agent) for n in ref.regions) + ")"
 
 
 def _none(ref: Ref) -> str:
@@ -197,17 +249,18 @@ def _eventually(within: float | None) -> str:
     return "F" if within is None else f"F[0,{_num(within)}]"
 
 
-def _step_core(step: Step) -> str:
+def _step_core(step: Step, agent: int | None = None) -> str:
     if isinstance(step, Stay):
-        return f"G[0,{_num(step.duration)}] {_any(step.ref)}"
-    return _any(step.ref)
+        return f"G[0,{_num(step.duration)}] {_any(step.ref, agent)}"
+    return _any(step.ref, agent)
 
 
-def seq_formula(seq: Seq) -> str:
-    """``F (a & F (b & F c))``: each step after the previous one (within its window)."""
+def seq_formula(seq: Seq, agent: int | None = None) -> str:
+    """``F (a & F (b & F c))``: each step after the previous one (within its window);
+    with ``agent``, every step by that robot."""
     out = ""
     for step in reversed(seq.steps):
-        core = _step_core(step)
+        core = _step_core(step, agent)
         if not out and isinstance(step, Visit):
             out = f"{_eventually(step.within)} {core}"
         else:
@@ -235,6 +288,18 @@ def part_formula(part: Part) -> str:
             f"F ({_any(part.a)} & F {_any(part.b)}) & "
             f"G ({_any(part.a)} -> ({_none(part.b)} U {_any(part.x)}))"
         )
+    if isinstance(part, Some):
+        return f"F {_any(part.ref)}"
+    if isinstance(part, Assigned):
+        return seq_formula(part.seq, part.agent)
+    if isinstance(part, Respond):
+        return f"each_agent(G ({_any(part.cond)} -> {_eventually(part.within)} {_any(part.then)}))"
+    if isinstance(part, Recharge):
+        ref = part.ref
+        return f"each_agent(G ({_none(ref)} -> F[0,{_num(part.within)}] {_any(ref)}))"
+    if isinstance(part, Joint):
+        goals = " & ".join(_any(ref, i) for i, ref in part.goals)
+        return f"F ({goals})" if part.hold is None else f"F G[0,{_num(part.hold)}] ({goals})"
     raise TypeError(f"not a task part: {part!r}")
 
 
@@ -299,7 +364,41 @@ PHRASES: dict[str, tuple[str, ...]] = {
         "Go to {a} and afterwards to {b}; after each stay in {a}, go through {x} before "
         "entering {b}",
     ),
+    # several robots ({r}: a robot's agent name; {q}: a sequence; {g}: a list of robots
+    # each in its region)
+    "some": ("Some robot must reach {a}", "One of the robots has to visit {a}"),
+    "assigned": ("{r} must {q}", "The job of {r}: {q}"),
+    "respond": (
+        "Any robot that enters {c} must go to {a} afterwards",
+        "Whichever robot visits {c} has to go on to {a} later",
+    ),
+    "respond_within": (
+        "Any robot that enters {c} must reach {a} no more than {w} after leaving it",
+        "Whichever robot visits {c} has to bring it to {a} within {w} of leaving",
+    ),
+    "recharge": (
+        "Whenever a robot is not on {a}, it must get back to {a} within {w}",
+        "Each robot recharges: once off {a}, it has to return to {a} within {w}",
+    ),
+    "joint": (
+        "At one moment {g}, all at the same time",
+        "There must be a moment when {g} simultaneously",
+    ),
+    "joint_hold": (
+        "At one moment {g}, and they all stay there together for {d}",
+        "There must be a moment from which {g} for {d} without a break",
+    ),
 }
+
+
+def robot(agent: int) -> str:
+    """How the instructions name a robot: its agent name, as the env lists it."""
+    return f"agent_{agent}"
+
+
+def _joint_text(goals: Sequence[tuple[int, Ref]]) -> str:
+    items = [f"{robot(i)} is in {one_of(ref)}" for i, ref in goals]
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
 
 
 def _seq_text(seq: Seq, k: int, *, inner: bool) -> str:
@@ -343,6 +442,20 @@ def part_text(part: Part, k: int) -> str:
         return pick("ifthen").format(c=one_of(part.cond), a=one_of(part.then))
     if isinstance(part, Between):
         return pick("between").format(a=one_of(part.a), x=one_of(part.x), b=one_of(part.b))
+    if isinstance(part, Some):
+        return pick("some").format(a=one_of(part.ref))
+    if isinstance(part, Assigned):
+        return pick("assigned").format(r=robot(part.agent), q=_seq_text(part.seq, k, inner=True))
+    if isinstance(part, Respond):
+        key = "respond" if part.within is None else "respond_within"
+        w = "" if part.within is None else _secs(part.within)
+        return pick(key).format(c=one_of(part.cond), a=one_of(part.then), w=w)
+    if isinstance(part, Recharge):
+        return pick("recharge").format(a=one_of(part.ref), w=_secs(part.within))
+    if isinstance(part, Joint):
+        key = "joint" if part.hold is None else "joint_hold"
+        d = "" if part.hold is None else _secs(part.hold)
+        return pick(key).format(g=_joint_text(part.goals), d=d)
     raise TypeError(f"not a task part: {part!r}")
 
 
