@@ -27,7 +27,9 @@ How to add a family (the contract)
    - a subclass of :class:`~autotamp_envs.procgen.family.Family` setting
      ``name`` (``"Maze"``; scenarios become ``Maze-L1`` ... ``Maze-L5``),
      ``code`` (a seed code no other family uses), ``generalises``,
-     ``constraint``, ``n_agents``, ``radius``, ``vmax``, ``levels``, and
+     ``constraint``, ``n_agents`` (or a ``robots`` knob, when the number of
+     robots grows with the level: see ``Family.agents``), ``radius``, ``vmax``,
+     ``levels``, and
      implementing ``workspace(knobs)``, ``max_regions(knobs)``,
      ``max_obstacles(knobs)`` (exact upper bounds: they size the observation
      spaces, also for per-reset layouts), ``horizon(knobs)`` (the longest time
@@ -67,6 +69,7 @@ How to add a family (the contract)
 
 from __future__ import annotations
 
+from autotamp_envs.procgen.depot import Depot
 from autotamp_envs.procgen.family import Family, GeneratedCase, Redraw, generate
 from autotamp_envs.procgen.floorplan import FloorPlan
 from autotamp_envs.procgen.maze import Maze
@@ -96,6 +99,7 @@ def levels(family: str) -> list[str]:
 
 add_family(Maze())
 add_family(FloorPlan())
+add_family(Depot())
 
 __all__ = [
     "CASES_PER_LEVEL",

@@ -99,6 +99,10 @@ class Family:
         """Longest time limit a case of these knobs may get (a draw beyond it is redrawn)."""
         raise NotImplementedError
 
+    def agents(self, knobs: Any) -> int:
+        """Robots at this level (``n_agents`` unless the level's knobs say otherwise)."""
+        return int(getattr(knobs, "robots", self.n_agents))
+
     def waypoint_budget(self, knobs: Any) -> int:
         """Most waypoints a plan may have at this level (the env enforces it)."""
         return int(knobs.waypoints)

@@ -239,7 +239,7 @@ def register_family(family: Family) -> list[type[ProcgenScenario]]:
                 "family": family,
                 "level": level,
                 "knobs": knobs,
-                "n_agents": family.n_agents,
+                "n_agents": family.agents(knobs),
                 "waypoint_budget": family.waypoint_budget(knobs),
                 "constraint": f"{family.constraint}, level {level}",
                 "summary": f"{family.generalises}; level {level}: {family.summary(knobs)}",
