@@ -72,6 +72,7 @@ from __future__ import annotations
 from autotamp_envs.procgen.depot import Depot
 from autotamp_envs.procgen.family import Family, GeneratedCase, Redraw, generate
 from autotamp_envs.procgen.floorplan import FloorPlan
+from autotamp_envs.procgen.gaps import Gaps
 from autotamp_envs.procgen.maze import Maze
 from autotamp_envs.procgen.registration import (
     CASES_PER_LEVEL,
@@ -100,6 +101,7 @@ def levels(family: str) -> list[str]:
 add_family(Maze())
 add_family(FloorPlan())
 add_family(Depot())
+add_family(Gaps())
 
 __all__ = [
     "CASES_PER_LEVEL",
