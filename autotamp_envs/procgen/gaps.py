@@ -279,6 +279,10 @@ class Gaps(Family):
     def generate(self, knobs: GapKnobs, rng: np.random.Generator) -> GeneratedCase:
         if not 2 <= knobs.robots <= 8:
             raise ValueError(f"robots must be 2..8, got {knobs.robots}")
+        if knobs.walls * knobs.gaps[1] > len(GAP_NAMES) or knobs.walls < 1:
+            raise ValueError(
+                f"walls x gaps must be 1..{len(GAP_NAMES)}, got {knobs.walls} x {knobs.gaps[1]}"
+            )
         r = self.radius
         clear = min(0.05, knobs.gap_margin / 2 * 0.9)
         W, H = knobs.width, knobs.height

@@ -64,8 +64,8 @@ def _pattern(template: str) -> re.Pattern[str]:
                 out += rf"(?P={name})"
             elif name in _SLOT_TIME:
                 out += rf"(?P<{name}>[0-9]+(?:\.[0-9]+)?) s"
-            elif name == "r":  # a robot, by its agent name
-                out += r"agent_(?P<r>[0-9]+)"
+            elif name == "n":  # a robot, by its agent name
+                out += r"agent_(?P<n>[0-9]+)"
             else:
                 out += rf"(?P<{name}>.+?)"
             seen.add(name)
@@ -185,7 +185,7 @@ def _sentence(text: str, regions: Sequence[Region]) -> list[tuple[Any, ...]]:
     if m := _match("joint", text):
         return [("joint", _robots_in(m.group("g"), regions), None)]
     if m := _match("assigned", text):
-        return [("robot", int(m.group("r")), _seq(m.group("q"), regions, inner=True))]
+        return [("robot", int(m.group("n")), _seq(m.group("q"), regions, inner=True))]
     if m := _match("either", text):
         left = _seq(m.group("l"), regions, inner=True)
         right = _seq(m.group("r"), regions, inner=True)

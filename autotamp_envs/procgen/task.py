@@ -364,10 +364,10 @@ PHRASES: dict[str, tuple[str, ...]] = {
         "Go to {a} and afterwards to {b}; after each stay in {a}, go through {x} before "
         "entering {b}",
     ),
-    # several robots ({r}: a robot's agent name; {q}: a sequence; {g}: a list of robots
+    # several robots ({n}: a robot's agent name; {q}: a sequence; {g}: a list of robots
     # each in its region)
     "some": ("Some robot must reach {a}", "One of the robots has to visit {a}"),
-    "assigned": ("{r} must {q}", "The job of {r}: {q}"),
+    "assigned": ("{n} must {q}", "The job of {n}: {q}"),
     "respond": (
         "Any robot that enters {c} must go to {a} afterwards",
         "Whichever robot visits {c} has to go on to {a} later",
@@ -445,7 +445,7 @@ def part_text(part: Part, k: int) -> str:
     if isinstance(part, Some):
         return pick("some").format(a=one_of(part.ref))
     if isinstance(part, Assigned):
-        return pick("assigned").format(r=robot(part.agent), q=_seq_text(part.seq, k, inner=True))
+        return pick("assigned").format(n=robot(part.agent), q=_seq_text(part.seq, k, inner=True))
     if isinstance(part, Respond):
         key = "respond" if part.within is None else "respond_within"
         w = "" if part.within is None else _secs(part.within)

@@ -131,3 +131,21 @@ def test_the_robot_and_the_window_are_read_not_assumed() -> None:
     with pytest.raises(ReadbackError, match="cannot read the robot"):
         constructs_of_instruction("At one moment robot one is in pickup1, all at the same time.",
                                   REGIONS)  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("family", "overrides", "message"),
+    [
+        ("Depot", {"robots": 9}, "robots must be 2..8"),
+        ("Depot", {"dropoffs": 0}, "dropoffs must be"),
+        ("Depot", {"corridor": 0.3}, "too narrow"),
+        ("Gaps", {"robots": 1}, "robots must be 2..8"),
+        ("Gaps", {"walls": 9, "gaps": (1, 2)}, "walls x gaps"),
+    ],
+)
+def test_raw_knobs_out_of_range_are_named(family: str, overrides: dict, message: str) -> None:
+    from autotamp_envs.procgen import generate
+
+    fam = FAMILIES[family]
+    with pytest.raises(ValueError, match=message):
+        generate(fam, fam.knobs(1, **overrides), [1, 2, 3])
