@@ -450,7 +450,7 @@ def run_recurrences(args: argparse.Namespace, names: list[str]) -> tuple[list[di
 def run_depot(args: argparse.Namespace, names: list[str]) -> tuple[list[dict], dict]:
     """``--cases`` (default 40 when 5 is left) depot layouts, 2-8 robots and 4-12 pickups;
     each row also has the pickups per robot and the makespan against a balanced split."""
-    from autotamp.bench.depot import generate, pickups_per_robot
+    from autotamp.bench.depot_problems import generate, pickups_per_robot
 
     count = 40 if args.cases in (0, 5) else args.cases
     rows = []

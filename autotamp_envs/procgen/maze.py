@@ -17,8 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from autotamp_envs.procgen.clearance import shorten
 from autotamp_envs.procgen.family import Family, GeneratedCase, Redraw, witness_speed
-from autotamp_envs.procgen.geometry import shorten
 from autotamp_envs.procgen.grid import (
     GridLayout,
     adjacency,

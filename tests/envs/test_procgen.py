@@ -194,7 +194,7 @@ def test_waypoint_budget_binds() -> None:
 
 
 def test_segment_box_distance_matches_dense_sampling() -> None:
-    from autotamp_envs.procgen.geometry import segment_box_distance
+    from autotamp_envs.procgen.clearance import segment_box_distance
 
     rng = np.random.default_rng(0)
     boxes = np.sort(rng.uniform(0, 4, size=(40, 2, 2)), axis=2).reshape(40, 4)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from autotamp.bench.depot import depot_formula, depot_problem, pickups_per_robot
+from autotamp.bench.depot_problems import depot_formula, depot_problem, pickups_per_robot
 from planners.planning import PlanningProblem, STLPlanner, verify
 from planners.planning.reading import read_task
 from planners.planning.seeding import SeedBuilder, balanced_state, rebalance
