@@ -53,6 +53,7 @@ REGION_COLORS: dict[str, tuple[int, int, int]] = {
     "orange": (245, 140, 25),
     "gray": (128, 128, 128),
     "black": (0, 0, 0),
+    "white": (250, 250, 250),  # an opening (a gap in a wall): drawn as the floor
 }
 
 

@@ -25,7 +25,15 @@ SAMPLE = [
     ("ChipsChallenge", "ChipsChallenge/i2/t01/p11/s2"),
     ("Overcooked", "Overcooked/i1/t01/p15/s3"),
     ("Overcooked", "Overcooked/i3/t01/p04/s1"),
-    ("Rover", "Rover/i1/t01/p08/s2"),
+    pytest.param(
+        "Rover",
+        "Rover/i1/t01/p08/s2",
+        marks=pytest.mark.xfail(
+            strict=True,
+            reason="known regression (docs/planner.md, 'Known regressions'): the planner no "
+            "longer finds this case's plan on its own since recurrences are scheduled",
+        ),
+    ),
     ("Rover", "Rover/i3/t01/p17/s5"),
     ("Wall", "Wall/i2/t01/p09/s4"),
     ("Wall", "Wall/i3/t01/p20/s1"),

@@ -221,16 +221,21 @@ def test_online_monitor_equals_offline_on_generated_formulas(name: str) -> None:
         case = sc.case(i)
         boxes = {r.name: list(r.box) for r in case.regions}
         f = parse(case.formula, boxes)
-        mon = OnlineMonitor(f, boxes, n_agents=1)
+        mon = OnlineMonitor(f, boxes, n_agents=sc.n_agents)
         n = 200
-        walk = np.column_stack([
-            x0 + np.cumsum(rng.normal(0, 0.3, n)) % (x1 - x0),
-            y0 + np.cumsum(rng.normal(0, 0.3, n)) % (y1 - y0),
-            np.arange(n) * 0.5,
-        ])  # fmt: skip
+        walks = [
+            np.column_stack(
+                [
+                    x0 + np.cumsum(rng.normal(0, 0.3, n)) % (x1 - x0),
+                    y0 + np.cumsum(rng.normal(0, 0.3, n)) % (y1 - y0),
+                    np.arange(n) * 0.5,
+                ]
+            )
+            for _ in range(sc.n_agents)
+        ]  # one random walk per robot
         for k in range(0, n, 25):
-            got = mon.update([walk[k : k + 25]])
-            want = robustness(f, [walk[: k + 25]], boxes)
+            got = mon.update([w[k : k + 25] for w in walks])
+            want = robustness(f, [w[: k + 25] for w in walks], boxes)
             assert got == pytest.approx(want, abs=1e-12), (name, i, k)
 
 
