@@ -29,7 +29,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
-    for name in autotamp_envs.scenario_names():
+    for name in autotamp_envs.scenario_names("fixed"):
         scenario = autotamp_envs.get_scenario(name)
         count = len(scenario.instances) if args.all_instances else 1
         for k in range(count):
